@@ -1,0 +1,111 @@
+// twin bench: the twin's speed (multiple of real time) and the grid's wall time.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "twin/limiter/reference_limiter.hpp"
+#include "twin/models/robot.hpp"
+
+namespace twin::app {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Percentiles {
+  double p50, p99, max;
+};
+Percentiles percentiles(std::vector<double> x) {
+  std::sort(x.begin(), x.end());
+  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
+  return {at(0.5), at(0.99), x.back()};
+}
+
+// A synchronized 7-axis PTP with the heaviest thesis payload, and back.
+struct BenchMotion {
+  models::JointVector start_kuka{-90, -120, 110, -90, -60, -90, -4000};
+  models::JointVector target_kuka{90, -60, 60, 90, 60, 90, -2000};
+};
+
+}  // namespace
+
+void register_bench(CLI::App& app) {
+  auto* cmd = app.add_subcommand("bench", "speed of the twin (x real time) and wall time of record-grid");
+  struct Options {
+    int repeat = 20;
+    bool grid = false;
+    bool json = false;
+  };
+  auto* o = new Options;
+  cmd->add_option("--repeat", o->repeat, "runs of the 7-axis PTP")->capture_default_str();
+  cmd->add_flag("--grid", o->grid, "also time `record-grid` for all 7 axes (about a minute)");
+  cmd->add_flag("--json", o->json, "print one JSON summary line last");
+  cmd->callback([o] {
+    guarded("bench", [&] {
+      if (o->repeat < 1) throw std::invalid_argument("--repeat: expected >= 1");
+      const models::RobotDescription robot = models::load_default_robot();
+      const BenchMotion motion;
+      sim::JointVector start, target;
+      for (int i = 0; i < models::kAxes; ++i) {
+        start[i] = models::from_kuka(i, motion.start_kuka[i]);
+        target[i] = models::from_kuka(i, motion.target_kuka[i]);
+      }
+      std::vector<double> factors, cycle_us;
+      double sim_s = 0;
+      for (int r = 0; r < o->repeat; ++r) {
+        const auto t0 = Clock::now();
+        // Model compile and Limiter set-up count: record-grid pays them per file.
+        sim::Twin twin(robot, models::barbell_payload(176));
+        limiter::ReferenceLimiter limiter(twin.model(), robot);
+        sim::KrC4 controller(twin, limiter);
+        sim::ProgramOptions program;
+        program.rest_cycles = 0;
+        const sim::ProgramResult result = controller.run(start, {target, start}, program);
+        const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+        if (!result.ok()) throw std::runtime_error("bench motion failed: " + result.error);
+        sim_s = result.time.back();
+        factors.push_back(sim_s / wall);
+        cycle_us.push_back(wall / result.time.size() * 1e6);
+      }
+      const Percentiles f = percentiles(factors), c = percentiles(cycle_us);
+      nlohmann::json summary = {{"motion_s", sim_s},
+                                {"repeat", o->repeat},
+                                {"realtime_factor_p50", f.p50},
+                                {"realtime_factor_p99", f.p99},
+                                {"realtime_factor_max", f.max},
+                                {"realtime_factor_min", *std::min_element(factors.begin(), factors.end())},
+                                {"cycle_us_p50", c.p50},
+                                {"cycle_us_p99", c.p99},
+                                {"cycle_us_max", c.max}};
+      if (!o->json) {
+        std::printf("7-axis PTP, 176 kg, %.2f s of motion, %d runs on one core\n", sim_s, o->repeat);
+        std::printf("  real-time factor: p50 %.0fx  p99 %.0fx  max %.0fx  (min %.0fx)\n", f.p50, f.p99, f.max,
+                    summary["realtime_factor_min"].get<double>());
+        std::printf("  wall per 4 ms cycle (us, incl. set-up): p50 %.1f  p99 %.1f  max %.1f\n", c.p50, c.p99, c.max);
+      }
+      if (o->grid) {
+        const fs::path dir = fs::temp_directory_path() / ("twin-bench-grid-" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        const std::string self = fs::read_symlink("/proc/self/exe").string();
+        const std::string command = "'" + self + "' record-grid --out '" + dir.string() + "' --json > '" +
+                                    (dir.string() + ".json") + "'";
+        const auto t0 = Clock::now();
+        const int rc = std::system(command.c_str());
+        const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+        fs::remove_all(dir);
+        fs::remove(dir.string() + ".json");
+        if (rc != 0) throw std::runtime_error("record-grid failed");
+        summary["grid_wall_s"] = wall;
+        if (!o->json) std::printf("record-grid, all 7 axes (238 experiments): %.1f s wall\n", wall);
+      }
+      if (o->json) std::cout << summary.dump() << std::endl;
+    });
+  });
+}
+
+}  // namespace twin::app

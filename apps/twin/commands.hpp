@@ -1,0 +1,60 @@
+// The subcommands of `twin`, one register_* per command family.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "twin/limiter/derivation.hpp"
+#include "twin/sim/experiment.hpp"
+
+namespace twin::app {
+
+void register_record(CLI::App& app);
+void register_record_grid(CLI::App& app);
+void register_demo(CLI::App& app);
+void register_bench(CLI::App& app);
+void register_model(CLI::App& app);
+
+// Commands run inside CLI11 callbacks; they report their status here.
+int exit_code();
+void set_exit_code(int code);
+
+// Runs `body`, turning any exception into "twin <command>: message" and exit 2.
+template <typename F>
+void guarded(const char* command, F&& body) {
+  try {
+    body();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "twin %s: %s\n", command, e.what());
+    set_exit_code(2);
+  }
+}
+
+// The moving axis's profile from the recorded positions, as thesis section 2-2
+// derives it (FFD with a Butterworth low-pass after each derivative), KUKA units.
+struct ProfileSummary {
+  int axis = 0;
+  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
+};
+ProfileSummary summarize(const limiter::Recording& recording, int axis,
+                         const limiter::DerivationOptions& options = {});
+
+// "A1,A2" -> {0, 1}; throws std::invalid_argument naming the bad entry.
+std::vector<int> parse_joints(const std::string& text);
+
+// The options `twin record` and later motion commands share.
+struct MotionOptions {
+  std::string joints = "A1";
+  sim::ExperimentSpec spec;
+};
+void add_motion_options(CLI::App* cmd, MotionOptions* options);
+// Fills options->spec.joints from options->joints.
+void finish_motion_options(MotionOptions* options);
+
+nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
+                                   const ProfileSummary& profile);
+
+}  // namespace twin::app

@@ -1,0 +1,254 @@
+// twin record, twin record-grid, twin demo.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "twin/models/robot.hpp"
+
+namespace twin::app {
+namespace fs = std::filesystem;
+
+namespace {
+int g_exit_code = 0;
+}  // namespace
+
+int exit_code() { return g_exit_code; }
+void set_exit_code(int code) { g_exit_code = code; }
+
+std::vector<int> parse_joints(const std::string& text) {
+  std::vector<int> joints;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const int axis = models::axis_index(item);
+    if (axis < 0) throw std::invalid_argument("--joint: unknown joint \"" + item + "\" (expected A1..A6 or E1)");
+    joints.push_back(axis);
+  }
+  if (joints.empty()) throw std::invalid_argument("--joint: expected at least one of A1..A6, E1");
+  return joints;
+}
+
+ProfileSummary summarize(const limiter::Recording& recording, int axis, const limiter::DerivationOptions& options) {
+  std::vector<double> position(recording.position_kuka.size());
+  for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
+  const limiter::Derivatives d = limiter::derive(position, recording.meta.dt_s, options);
+  ProfileSummary s;
+  s.axis = axis;
+  auto max_abs = [](const std::vector<double>& x) {
+    double m = 0;
+    for (double value : x) m = std::max(m, std::abs(value));
+    return m;
+  };
+  s.max_abs_v = max_abs(d.v);
+  s.max_abs_a = max_abs(d.a);
+  s.max_abs_j = max_abs(d.j);
+  return s;
+}
+
+void add_motion_options(CLI::App* cmd, MotionOptions* o) {
+  cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")
+      ->capture_default_str();
+  cmd->add_option("--pose", o->spec.pose, "thesis pose: transp, shorter, conf1, conf2")->capture_default_str();
+  cmd->add_option("--payload", o->spec.payload_kg, "barbell payload, kg (0 or 6..210)")->capture_default_str();
+  cmd->add_option("--disc-offset", o->spec.disc_offset_m, "barbell disc offset d_o, m (figure 2-17)")
+      ->capture_default_str();
+  cmd->add_option("--start", o->spec.start_kuka, "start of each moving axis, deg (E1 mm); default: pose table")
+      ->delimiter(',');
+  cmd->add_option("--target", o->spec.target_kuka, "target of each moving axis, deg (E1 mm); default: pose table")
+      ->delimiter(',');
+  cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent")->capture_default_str();
+  cmd->add_option("--seed", o->spec.seed, "seed of the measurement noise")->capture_default_str();
+}
+
+void finish_motion_options(MotionOptions* o) { o->spec.joints = parse_joints(o->joints); }
+
+nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
+                                   const ProfileSummary& profile) {
+  const double dt = rec.meta.dt_s;
+  return {{"file", file},
+          {"samples", rec.time_s.size()},
+          {"dt_s", dt},
+          {"duration_s", rec.time_s.back() - rec.time_s.front()},
+          {"axis", models::axis_name(profile.axis)},
+          {"units", models::is_linear(profile.axis) ? "mm" : "deg"},
+          {"max_abs_v", profile.max_abs_v},
+          {"max_abs_a", profile.max_abs_a},
+          {"max_abs_j", profile.max_abs_j},
+          {"payload_kg", rec.meta.payload_kg},
+          {"pose", rec.meta.pose},
+          {"seed", rec.meta.seed}};
+}
+
+namespace {
+
+void make_parent(const std::string& file) {
+  const fs::path parent = fs::path(file).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+}
+
+// Records one experiment and returns its summary (also used by the demo).
+nlohmann::json record_one(const models::RobotDescription& robot, const sim::ExperimentSpec& spec,
+                          const std::string& out) {
+  const sim::ExperimentResult result = sim::run_experiment(robot, spec);
+  make_parent(out);
+  limiter::write_recording(out, result.recording);
+  return record_summary_json(out, result.recording, summarize(result.recording, spec.joints[0]));
+}
+
+void print_human(const nlohmann::json& s) {
+  std::printf("recorded %s: %zu samples every %.0f ms, %.3f s\n", s["file"].get<std::string>().c_str(),
+              s["samples"].get<size_t>(), s["dt_s"].get<double>() * 1000, s["duration_s"].get<double>());
+  const std::string u = s["units"];
+  std::printf("  %s max |v| %.2f %s/s, max |a| %.1f %s/s^2, max |j| %.0f %s/s^3 (FFD + Butterworth)\n",
+              s["axis"].get<std::string>().c_str(), s["max_abs_v"].get<double>(), u.c_str(),
+              s["max_abs_a"].get<double>(), u.c_str(), s["max_abs_j"].get<double>(), u.c_str());
+}
+
+struct GridJob {
+  int joint;
+  std::string pose;
+  double payload;
+  std::string file;
+  std::uint64_t seed;
+};
+
+std::vector<GridJob> grid_jobs(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed) {
+  std::vector<GridJob> jobs;
+  std::uint64_t index = 0;
+  for (int joint = 0; joint < models::kAxes; ++joint)
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : sim::grid_payloads(pose)) {
+        ++index;  // seeds follow the whole grid's order, whichever subset runs
+        if (std::find(joints.begin(), joints.end(), joint) == joints.end()) continue;
+        char name[64];
+        std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
+        jobs.push_back({joint, pose, payload, (fs::path(dir) / models::axis_name(joint) / name).string(),
+                        seed + index});
+      }
+  return jobs;
+}
+
+void progress_bar(size_t done, size_t total, double seconds) {
+  const int width = 30;
+  const int filled = total ? static_cast<int>(width * done / total) : width;
+  std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  %.0f s", filled, "##############################", width - filled, "",
+               done, total, seconds);
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+void register_record(CLI::App& app) {
+  auto* cmd = app.add_subcommand("record", "run one PTP start -> target -> start and write its recording (CSV)");
+  auto* o = new MotionOptions;  // lives as long as the app
+  auto* out = new std::string;
+  auto* json = new bool(false);
+  add_motion_options(cmd, o);
+  cmd->add_option("--out", *out, "recording file (CSV)")->required();
+  cmd->add_flag("--json", *json, "print one JSON summary line last");
+  cmd->callback([o, out, json] {
+    guarded("record", [&] {
+      finish_motion_options(o);
+      const auto summary = record_one(models::load_default_robot(), o->spec, *out);
+      if (*json) std::cout << summary.dump() << std::endl;
+      else print_human(summary);
+    });
+  });
+}
+
+void register_record_grid(CLI::App& app) {
+  auto* cmd = app.add_subcommand("record-grid", "record the thesis's dataset (table 2-7) for every axis");
+  struct Options {
+    std::string out;
+    std::string joints = "A1,A2,A3,A4,A5,A6,E1";
+    std::uint64_t seed = 1;
+    int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    bool json = false;
+  };
+  auto* o = new Options;
+  cmd->add_option("--out", o->out, "output folder (one sub-folder per axis)")->required();
+  cmd->add_option("--joint", o->joints, "axes to record")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "base seed (each file gets its own, from its place in the grid)")
+      ->capture_default_str();
+  cmd->add_option("--jobs", o->jobs, "parallel workers")->capture_default_str();
+  cmd->add_flag("--json", o->json, "print one JSON summary line last");
+  cmd->callback([o] {
+    guarded("record-grid", [&] {
+      if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(o->jobs));
+      const models::RobotDescription robot = models::load_default_robot();
+      const std::vector<GridJob> jobs = grid_jobs(o->out, parse_joints(o->joints), o->seed);
+      std::atomic<size_t> next{0}, done{0}, recorded{0};
+      std::mutex report;
+      std::string first_error;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+      auto worker = [&] {
+        for (size_t k; (k = next++) < jobs.size();) {
+          const GridJob& job = jobs[k];
+          // Resumable: a file exists only once complete (written then renamed).
+          if (!fs::exists(job.file)) {
+            try {
+              sim::ExperimentSpec spec;
+              spec.joints = {job.joint};
+              spec.pose = job.pose;
+              spec.payload_kg = job.payload;
+              spec.seed = job.seed;
+              record_one(robot, spec, job.file);
+              ++recorded;
+            } catch (const std::exception& e) {
+              std::lock_guard<std::mutex> lock(report);
+              if (first_error.empty()) first_error = job.file + ": " + e.what();
+            }
+          }
+          std::lock_guard<std::mutex> lock(report);
+          progress_bar(++done, jobs.size(), elapsed());
+        }
+      };
+      std::vector<std::thread> threads;
+      for (int t = 0; t < o->jobs; ++t) threads.emplace_back(worker);
+      for (auto& t : threads) t.join();
+      std::fprintf(stderr, "\n");
+      if (!first_error.empty()) throw std::runtime_error(first_error);
+      const nlohmann::json summary = {{"dir", o->out}, {"experiments", jobs.size()}, {"recorded", recorded.load()},
+                                      {"skipped_existing", jobs.size() - recorded.load()}, {"wall_s", elapsed()},
+                                      {"jobs", o->jobs}};
+      if (o->json) std::cout << summary.dump() << std::endl;
+      else
+        std::printf("record-grid: %zu experiments in %s (%zu recorded, %zu already there), %.1f s\n", jobs.size(),
+                    o->out.c_str(), recorded.load(), jobs.size() - recorded.load(), elapsed());
+    });
+  });
+}
+
+void register_demo(CLI::App& app) {
+  auto* cmd = app.add_subcommand("demo", "the main job on the embedded default: record A1, transp, 76 kg");
+  auto* out = new std::string("out/demo/A1_transp_076kg.csv");
+  auto* json = new bool(false);
+  cmd->add_option("--out", *out, "recording file")->capture_default_str();
+  cmd->add_flag("--json", *json, "print one JSON summary line last");
+  cmd->callback([out, json] {
+    guarded("demo", [&] {
+      sim::ExperimentSpec spec;
+      spec.joints = {0};
+      spec.pose = "transp";
+      spec.payload_kg = 76;
+      const auto summary = record_one(models::load_default_robot(), spec, *out);
+      if (*json) {
+        std::cout << summary.dump() << std::endl;
+      } else {
+        print_human(summary);
+        std::printf("demo: the recording is at %s\n", fs::absolute(*out).string().c_str());
+      }
+    });
+  });
+}
+
+}  // namespace twin::app

@@ -1,0 +1,52 @@
+// The recording format: what RSI delivers from a cell, positions only, every 4 ms.
+//
+//   # twin-recording 1
+//   # key: value            (metadata, one per line, see RecordingMeta)
+//   time_s,A1,A2,A3,A4,A5,A6,E1
+//   0.000,0.000000,-139.000000,...
+//
+// Positions in KUKA units: deg, and E1 in mm with the thesis's sign (-4000..0).
+// Recordings of a real cell in this format are used exactly like the twin's.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "twin/models/robot.hpp"
+
+namespace twin::limiter {
+
+struct RecordingMeta {
+  std::string joints;        // moving axes, e.g. "A1" or "A1,A2"
+  std::string pose;          // thesis pose name, or "custom"
+  double payload_kg = 0;
+  double disc_offset_m = 0;
+  double tool_mass_kg = 0;
+  Eigen::Vector3d tool_com_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tool_inertia = Eigen::Vector3d::Zero();  // thesis eq. 2-1 (kg m^2)
+  double speed_percent = 100;
+  models::JointVector start_kuka{};
+  models::JointVector target_kuka{};
+  unsigned long long seed = 0;
+  std::string model_hash;
+  std::string limiter = "reference";
+  double dt_s = 0.004;
+};
+
+struct Recording {
+  RecordingMeta meta;
+  std::vector<double> time_s;
+  std::vector<models::JointVector> position_kuka;  // deg / mm
+};
+
+// Writes through a temporary file renamed into place; throws std::runtime_error
+// naming the file on failure.
+void write_recording(const std::string& path, const Recording& recording);
+// Throws std::runtime_error("<file>:<line>: <what>") on malformed input.
+Recording read_recording(const std::string& path);
+
+// Writes `text` to `path` atomically (temporary file in the same folder, then
+// rename). Throws std::runtime_error naming the file.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+}  // namespace twin::limiter

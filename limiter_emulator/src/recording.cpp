@@ -1,0 +1,150 @@
+#include "twin/limiter/recording.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace twin::limiter {
+namespace {
+
+constexpr const char* kMagic = "# twin-recording 1";
+constexpr const char* kColumns = "time_s,A1,A2,A3,A4,A5,A6,E1";
+
+std::string join(const double* values, int n, const char* fmt) {
+  std::string out;
+  char buf[64];
+  for (int i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof buf, fmt, values[i]);
+    if (i) out += ' ';
+    out += buf;
+  }
+  return out;
+}
+
+[[noreturn]] void fail(const std::string& path, int line, const std::string& what) {
+  throw std::runtime_error(path + ":" + std::to_string(line) + ": " + what);
+}
+
+void parse_numbers(const std::string& path, int line, const std::string& key, const std::string& text,
+                   double* out, int n) {
+  std::istringstream in(text);
+  for (int i = 0; i < n; ++i)
+    if (!(in >> out[i])) fail(path, line, key + ": expected " + std::to_string(n) + " numbers");
+}
+
+}  // namespace
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename into place (" + why + ")");
+  }
+}
+
+void write_recording(const std::string& path, const Recording& r) {
+  const RecordingMeta& m = r.meta;
+  std::string text;
+  text.reserve(64 + r.time_s.size() * 100);
+  char buf[256];
+  text += kMagic;
+  text += '\n';
+  text += "# joints: " + m.joints + "\n";
+  text += "# pose: " + m.pose + "\n";
+  std::snprintf(buf, sizeof buf, "# payload_kg: %.6g\n# disc_offset_m: %.6g\n# tool_mass_kg: %.6g\n",
+                m.payload_kg, m.disc_offset_m, m.tool_mass_kg);
+  text += buf;
+  text += "# tool_com_m: " + join(m.tool_com_m.data(), 3, "%.6f") + "\n";
+  text += "# tool_inertia_kgm2: " + join(m.tool_inertia.data(), 3, "%.6f") + "\n";
+  std::snprintf(buf, sizeof buf, "# speed_percent: %.6g\n", m.speed_percent);
+  text += buf;
+  text += "# start: " + join(m.start_kuka.data(), models::kAxes, "%.6f") + "\n";
+  text += "# target: " + join(m.target_kuka.data(), models::kAxes, "%.6f") + "\n";
+  text += "# seed: " + std::to_string(m.seed) + "\n";
+  text += "# model_hash: " + m.model_hash + "\n";
+  text += "# limiter: " + m.limiter + "\n";
+  std::snprintf(buf, sizeof buf, "# dt_s: %.6g\n", m.dt_s);
+  text += buf;
+  text += kColumns;
+  text += '\n';
+  for (size_t k = 0; k < r.time_s.size(); ++k) {
+    const auto& q = r.position_kuka[k];
+    std::snprintf(buf, sizeof buf, "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", r.time_s[k], q[0], q[1],
+                  q[2], q[3], q[4], q[5], q[6]);
+    text += buf;
+  }
+  write_file_atomically(path, text);
+}
+
+Recording read_recording(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open (" + std::strerror(errno) + ")");
+  Recording r;
+  RecordingMeta& m = r.meta;
+  std::string line;
+  int n = 0;
+  bool header_done = false;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n == 1) {
+      if (line != kMagic) fail(path, n, std::string("expected \"") + kMagic + "\"");
+      continue;
+    }
+    if (!header_done && line.rfind("# ", 0) == 0) {
+      const auto colon = line.find(": ");
+      if (colon == std::string::npos) fail(path, n, "expected \"# key: value\"");
+      const std::string key = line.substr(2, colon - 2), value = line.substr(colon + 2);
+      double v3[3];
+      if (key == "joints") m.joints = value;
+      else if (key == "pose") m.pose = value;
+      else if (key == "payload_kg") parse_numbers(path, n, key, value, &m.payload_kg, 1);
+      else if (key == "disc_offset_m") parse_numbers(path, n, key, value, &m.disc_offset_m, 1);
+      else if (key == "tool_mass_kg") parse_numbers(path, n, key, value, &m.tool_mass_kg, 1);
+      else if (key == "tool_com_m") { parse_numbers(path, n, key, value, v3, 3); m.tool_com_m = {v3[0], v3[1], v3[2]}; }
+      else if (key == "tool_inertia_kgm2") { parse_numbers(path, n, key, value, v3, 3); m.tool_inertia = {v3[0], v3[1], v3[2]}; }
+      else if (key == "speed_percent") parse_numbers(path, n, key, value, &m.speed_percent, 1);
+      else if (key == "start") parse_numbers(path, n, key, value, m.start_kuka.data(), models::kAxes);
+      else if (key == "target") parse_numbers(path, n, key, value, m.target_kuka.data(), models::kAxes);
+      else if (key == "seed") m.seed = std::stoull(value);
+      else if (key == "model_hash") m.model_hash = value;
+      else if (key == "limiter") m.limiter = value;
+      else if (key == "dt_s") parse_numbers(path, n, key, value, &m.dt_s, 1);
+      // Unknown keys are kept out of the way: newer writers may add metadata.
+      continue;
+    }
+    if (!header_done) {
+      if (line != kColumns) fail(path, n, std::string("expected the column line \"") + kColumns + "\"");
+      header_done = true;
+      continue;
+    }
+    if (line.empty()) continue;
+    double t;
+    models::JointVector q;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &q[0], &q[1], &q[2], &q[3], &q[4],
+                    &q[5], &q[6]) != 8)
+      fail(path, n, "expected 8 comma-separated numbers");
+    if (!r.time_s.empty() && !(t > r.time_s.back())) fail(path, n, "time must increase");
+    r.time_s.push_back(t);
+    r.position_kuka.push_back(q);
+  }
+  if (!header_done) fail(path, n, "no column line: not a recording");
+  if (r.time_s.size() < 4) fail(path, n, "expected at least 4 samples, got " + std::to_string(r.time_s.size()));
+  return r;
+}
+
+}  // namespace twin::limiter

@@ -1,0 +1,262 @@
+// Axis naming, KUKA units, URDF loading and validation, text hashing.
+#include <cerrno>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include "twin/models/robot.hpp"
+#include "urdf_util.hpp"
+
+#ifndef TWIN_MODELS_DIR
+#error "TWIN_MODELS_DIR must name the models folder"
+#endif
+
+namespace twin::models {
+
+// ================================================================================
+// DRIVE DATA: the one table of drive parameters that are not part of a URDF.
+// All values are ESTIMATES (placeholders for the controller owner to tune); see
+// models/README.md, "Drive data". Order: A1, A2, A3, A4, A5, A6, E1 (SI units).
+// --------------------------------------------------------------------------------
+namespace drive_table {
+// Reflected motor + gear inertia (kg m^2; E1: kg), written to the MJCF armature.
+constexpr JointVector kArmature = {600, 600, 250, 30, 25, 10, 200};
+// Time for a drive to ramp its torque (force) from 0 to the full effort (s).
+constexpr JointVector kTorqueRampTime = {0.15, 0.15, 0.15, 0.1, 0.1, 0.1, 0.2};
+// Acceleration caps (rad/s^2; E1 m/s^2). A1..A3 are set so high they never bind.
+constexpr JointVector kAccelCap = {100, 100, 100, 16, 14, 18, 3.0};
+// Jerk caps (rad/s^3; E1 m/s^3).
+constexpr JointVector kJerkCap = {1000, 1000, 1000, 80, 70, 90, 12};
+// A2 counterbalance: torque = kCounterbalanceTorque * cos(A2) (N m).
+constexpr double kCounterbalanceTorque = 3000;
+}  // namespace drive_table
+// ================================================================================
+
+namespace {
+
+constexpr const char* kAxisNames[kAxes] = {"A1", "A2", "A3", "A4", "A5", "A6", "E1"};
+constexpr double kPi = 3.14159265358979323846;
+
+void check_axis(int axis) {
+  if (axis < 0 || axis >= kAxes)
+    throw std::out_of_range("axis index " + std::to_string(axis) + " outside 0..6");
+}
+
+std::string joint_type_name(int type) {
+  switch (type) {
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    default: return "of unknown type";
+  }
+}
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// Collects urdfdom's error messages (it reports them through console_bridge and
+// returns a null model) so that they can go into our exception.
+class CaptureHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_ERROR) return;
+    if (!text_.empty()) text_ += "; ";
+    text_ += text;
+  }
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+std::mutex& console_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+urdf::ModelInterfaceSharedPtr parse_urdf_text(const std::string& text, std::string* errors) {
+  std::lock_guard<std::mutex> lock(console_mutex());
+  CaptureHandler handler;
+  console_bridge::useOutputHandler(&handler);
+  urdf::ModelInterfaceSharedPtr model;
+  try {
+    model = urdf::parseURDF(text);
+  } catch (const std::exception& e) {
+    console_bridge::restorePreviousOutputHandler();
+    if (errors) *errors = e.what();
+    return nullptr;
+  }
+  console_bridge::restorePreviousOutputHandler();
+  if (errors) *errors = handler.text().empty() ? "urdfdom could not parse it" : handler.text();
+  return model;
+}
+
+const char* axis_name(int axis) {
+  check_axis(axis);
+  return kAxisNames[axis];
+}
+
+int axis_index(const std::string& name) {
+  for (int i = 0; i < kAxes; ++i)
+    if (name == kAxisNames[i]) return i;
+  return -1;
+}
+
+bool is_linear(int axis) {
+  check_axis(axis);
+  return axis == kE1;
+}
+
+double to_kuka(int axis, double si) {
+  check_axis(axis);
+  if (axis == kE1) return (si - 4.0) * 1000.0;  // 0..4 m -> -4000..0 mm
+  return si * 180.0 / kPi;
+}
+
+double from_kuka(int axis, double kuka) {
+  check_axis(axis);
+  if (axis == kE1) return kuka / 1000.0 + 4.0;  // -4000..0 mm -> 0..4 m
+  return kuka * kPi / 180.0;
+}
+
+RobotDescription load_robot(const std::string& urdf_path) {
+  namespace fs = std::filesystem;
+  const std::string& p = urdf_path;
+  auto fail = [&p](const std::string& what) -> std::runtime_error {
+    return std::runtime_error(p + ": " + what);
+  };
+
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) throw fail("is a directory, not a URDF file");
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw fail(std::string("cannot open file (") + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw fail("cannot read file");
+  RobotDescription robot;
+  robot.urdf_text = ss.str();
+  if (robot.urdf_text.empty()) throw fail("file is empty");
+
+  std::string errors;
+  const urdf::ModelInterfaceSharedPtr model = parse_urdf_text(robot.urdf_text, &errors);
+  if (!model) throw fail("malformed URDF: " + errors);
+
+  // The flange and the chain leading to it.
+  const urdf::LinkConstSharedPtr flange = model->getLink("flange");
+  if (!flange) throw fail("link flange missing");
+  std::set<std::string> chain;  // joints from the root to the flange
+  for (urdf::LinkConstSharedPtr l = flange; l && l->parent_joint; l = l->getParent())
+    chain.insert(l->parent_joint->name);
+
+  for (int i = 0; i < kAxes; ++i) {
+    const std::string name = kAxisNames[i];
+    const urdf::JointConstSharedPtr j = model->getJoint(name);
+    if (!j) throw fail("joint " + name + " missing");
+    const int want = i == kE1 ? urdf::Joint::PRISMATIC : urdf::Joint::REVOLUTE;
+    if (j->type != want)
+      throw fail("joint " + name + " is " + joint_type_name(j->type) + ", expected " +
+                 joint_type_name(want));
+    if (!chain.count(name)) throw fail("joint " + name + " is not on the chain to link flange");
+    if (!j->limits) throw fail("joint " + name + " has no <limit>");
+    const urdf::JointLimits& lim = *j->limits;
+    if (!(lim.lower < lim.upper))
+      throw fail("joint " + name + ": limit lower " + fmt(lim.lower) + " is not below upper " +
+                 fmt(lim.upper));
+    if (!(lim.velocity > 0))
+      throw fail("joint " + name + ": limit velocity must be > 0, got " + fmt(lim.velocity));
+    if (!(lim.effort > 0))
+      throw fail("joint " + name + ": limit effort must be > 0, got " + fmt(lim.effort));
+    const double damping = j->dynamics ? j->dynamics->damping : 0.0;
+    if (!(damping >= 0))
+      throw fail("joint " + name + ": dynamics damping must be >= 0, got " + fmt(damping));
+    const double n = std::sqrt(j->axis.x * j->axis.x + j->axis.y * j->axis.y +
+                               j->axis.z * j->axis.z);
+    if (!(n > 0.5)) throw fail("joint " + name + ": axis has zero length");
+
+    AxisData& a = robot.axes[i];
+    a.lower = lim.lower;
+    a.upper = lim.upper;
+    a.rated_velocity = lim.velocity;
+    a.effort = lim.effort;
+    a.damping = damping;
+    a.armature = drive_table::kArmature[i];
+  }
+
+  // Exactly our 7 movable joints, nothing else that moves.
+  int movable = 0;
+  std::vector<urdf::LinkSharedPtr> links;
+  model->getLinks(links);
+  for (const auto& l : links) {
+    if (l->parent_joint && l->parent_joint->type != urdf::Joint::FIXED) ++movable;
+  }
+  if (movable != kAxes)
+    throw fail("expected " + std::to_string(kAxes) + " axes, got " + std::to_string(movable));
+
+  // Links: physically valid inertials, and every mesh present.
+  const fs::path dir = fs::absolute(fs::path(p)).parent_path();
+  robot.assets_dir = (dir / "assets").lexically_normal().string();
+  for (const auto& l : links) {
+    if (l->inertial) {
+      const urdf::Inertial& in = *l->inertial;
+      if (!(in.mass > 0)) throw fail("link " + l->name + ": mass must be > 0, got " + fmt(in.mass));
+      if (!(in.ixx > 0 && in.iyy > 0 && in.izz > 0))
+        throw fail("link " + l->name + ": inertia diagonal must be positive");
+    } else if (l->parent_joint && l->parent_joint->type != urdf::Joint::FIXED) {
+      throw fail("link " + l->name + " moves but has no <inertial>");
+    }
+    for (const auto& v : l->visual_array) {
+      if (!v || !v->geometry || v->geometry->type != urdf::Geometry::MESH) continue;
+      const auto& mesh = static_cast<const urdf::Mesh&>(*v->geometry);
+      const fs::path file = fs::path(robot.assets_dir) / mesh_basename(mesh.filename);
+      if (!fs::is_regular_file(file))
+        throw fail("link " + l->name + ": mesh " + mesh.filename + " not found in " +
+                   robot.assets_dir);
+    }
+  }
+
+  robot.drives.torque_ramp_time = drive_table::kTorqueRampTime;
+  robot.drives.accel_cap = drive_table::kAccelCap;
+  robot.drives.jerk_cap = drive_table::kJerkCap;
+  robot.drives.counterbalance_torque = drive_table::kCounterbalanceTorque;
+  return robot;
+}
+
+std::string default_urdf_path() { return std::string(TWIN_MODELS_DIR) + "/kr210_r2700_extra.urdf"; }
+
+RobotDescription load_default_robot() { return load_robot(default_urdf_path()); }
+
+std::string mesh_basename(const std::string& filename) {
+  const std::size_t slash = filename.find_last_of("/\\");
+  return slash == std::string::npos ? filename : filename.substr(slash + 1);
+}
+
+std::string hash_text(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;  // FNV 64 prime
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, h);
+  return buf;
+}
+
+}  // namespace twin::models

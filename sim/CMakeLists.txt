@@ -1,0 +1,10 @@
+add_library(twin_sim
+  src/ptp.cpp
+  src/twin.cpp
+  src/kr_c4.cpp
+  src/experiment.cpp)
+target_include_directories(twin_sim PUBLIC include)
+target_link_libraries(twin_sim PUBLIC twin_limiter twin_models)
+
+twin_add_test(sim_test tests/ptp_test.cpp tests/twin_test.cpp)
+target_link_libraries(sim_test PRIVATE twin_sim)

@@ -1,0 +1,54 @@
+// The thesis's experiments: named poses (tables 2-5, 2-6, A-1..A-5), the dataset
+// grid (table 2-7), and one recorded experiment: PTP start -> target -> start on
+// the twin, recorded as RSI would deliver it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "twin/limiter/recording.hpp"
+#include "twin/sim/kr_c4.hpp"
+
+namespace twin::sim {
+
+// One row of the pose tables, KUKA units (deg, E1 mm -4000..0). The moving
+// joint's entry is its range: from start to target.
+struct PoseDefinition {
+  int joint;
+  const char* name;
+  models::JointVector position;  // the moving joint's entry is its start
+  double target;                 // the moving joint's target
+};
+const std::vector<PoseDefinition>& thesis_poses();
+// nullptr if the joint has no pose of that name.
+const PoseDefinition* find_pose(int joint, const std::string& name);
+const std::vector<std::string>& pose_names();
+
+// Table 2-7: the payloads recorded for a pose (34 experiments per joint).
+const std::vector<double>& grid_payloads(const std::string& pose);
+
+struct ExperimentSpec {
+  std::vector<int> joints;             // moving axes, first = the pose's joint
+  std::string pose = "transp";
+  double payload_kg = 76;
+  double disc_offset_m = 0;
+  std::vector<double> start_kuka;      // per moving joint; empty = pose table
+  std::vector<double> target_kuka;     // per moving joint; empty = pose table
+  double speed_percent = 100;
+  std::uint64_t seed = 1;
+  double encoder_noise = 1e-5;         // std. dev. of the measured position, deg (E1: mm)
+};
+
+struct ExperimentResult {
+  limiter::Recording recording;
+  ProgramResult program;
+  JointVector start{}, target{};       // SI
+};
+
+// Throws std::invalid_argument with a one-line message naming the bad field.
+void validate(const models::RobotDescription& robot, const ExperimentSpec& spec,
+              JointVector* start = nullptr, JointVector* target = nullptr);
+ExperimentResult run_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec);
+
+}  // namespace twin::sim

@@ -1,0 +1,199 @@
+#include "twin/sim/experiment.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "twin/limiter/reference_limiter.hpp"
+
+namespace twin::sim {
+namespace {
+
+// Pose tables 2-5, 2-6 and A-1..A-5 (deg; E1 mm). The A1 "conf2" row prints A2 = 75,
+// outside A2's range -140..-5; we read it as -75 (see models/README.md).
+const std::vector<PoseDefinition> kPoses = {
+    {0, "transp", {-184, -139, 125, -180, -120, 30, -4000}, 184},
+    {0, "shorter", {-90, -139, 125, -180, -120, 30, -4000}, 90},
+    {0, "conf1", {-180, -70, 110, -180, -50, 30, -4000}, 180},
+    {0, "conf2", {-90, -75, 40, -180, -25, 30, -4000}, 90},
+    {1, "transp", {0, -135, 130, -180, -120, 30, -4000}, -20},
+    {1, "shorter", {0, -80, 130, -180, -120, 30, -4000}, -20},
+    {1, "conf1", {0, -135, 48, -180, -35, 30, -4000}, -20},
+    {1, "conf2", {20, -90, 30, -180, -110, 30, -4000}, -10},
+    {2, "transp", {0, -130, -110, -180, -120, 30, -4000}, 145},
+    {2, "shorter", {0, -90, -50, -180, -65, 30, -4000}, 60},
+    {2, "conf1", {0, -32, 120, -180, -60, 30, -4000}, -115},
+    {2, "conf2", {20, -10, 115, -180, 110, 30, -4000}, -60},
+    {3, "transp", {0, -90, 90, -340, -90, 30, -4000}, 340},
+    {3, "shorter", {0, -90, 90, -100, -90, 30, -4000}, 100},
+    {3, "conf1", {0, -25, 65, -345, -65, 30, -4000}, 345},
+    {3, "conf2", {20, -50, 110, -180, -55, 30, -4000}, 180},
+    {4, "transp", {0, -90, 110, 0, -120, 30, -4000}, 120},
+    {4, "shorter", {0, -90, 110, 0, -60, 30, -4000}, 60},
+    {4, "conf1", {0, -15, 25, -180, 110, 30, -4000}, -120},
+    {4, "conf2", {20, -50, 60, -5, -90, 30, -4000}, 90},
+    {5, "transp", {0, -90, 90, -180, -90, -340, -4000}, 340},
+    {5, "shorter", {0, -90, 90, -180, -90, -100, -4000}, 100},
+    {5, "conf1", {0, -25, 63, -180, -66, -340, -4000}, 340},
+    {5, "conf2", {20, -20, 40, -180, 70, -180, -4000}, 180},
+    {6, "transp", {0, -139, 125, -180, -120, 30, -4000}, 0},
+    {6, "shorter", {0, -139, 125, -180, -120, 30, -4000}, -3200},
+    {6, "conf1", {0, -45, 38, -180, -42, 30, -4000}, 0},
+    {6, "conf2", {45, -50, 100, -180, 60, 30, -4000}, -2000},
+};
+
+// Deterministic normal deviates (splitmix64 + Box-Muller): the same seed gives the
+// same bytes on every platform, which std::normal_distribution does not promise.
+class NoiseSource {
+ public:
+  explicit NoiseSource(std::uint64_t seed) : state_(seed) {}
+  double normal() {
+    const double u1 = (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53;
+    const double u2 = static_cast<double>(next() >> 11) * 0x1.0p-53;
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  }
+
+ private:
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  std::uint64_t state_;
+};
+
+std::string kuka_value(int axis, double kuka) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g %s", kuka, models::is_linear(axis) ? "mm" : "deg");
+  return buf;
+}
+
+}  // namespace
+
+const std::vector<PoseDefinition>& thesis_poses() { return kPoses; }
+
+const std::vector<std::string>& pose_names() {
+  static const std::vector<std::string> names = {"transp", "shorter", "conf1", "conf2"};
+  return names;
+}
+
+const PoseDefinition* find_pose(int joint, const std::string& name) {
+  for (const PoseDefinition& p : kPoses)
+    if (p.joint == joint && name == p.name) return &p;
+  return nullptr;
+}
+
+const std::vector<double>& grid_payloads(const std::string& pose) {
+  static const std::vector<double> full = {0, 6, 16, 36, 56, 76, 106, 126, 146, 166, 176};
+  static const std::vector<double> sparse = {0, 6, 36, 76, 126, 176};
+  static const std::vector<double> none;
+  if (pose == "transp" || pose == "conf1") return full;
+  if (pose == "shorter" || pose == "conf2") return sparse;
+  return none;
+}
+
+void validate(const models::RobotDescription& robot, const ExperimentSpec& spec, JointVector* start_out,
+              JointVector* target_out) {
+  if (spec.joints.empty()) throw std::invalid_argument("--joint: expected at least one of A1..A6, E1");
+  for (size_t k = 0; k < spec.joints.size(); ++k) {
+    if (spec.joints[k] < 0 || spec.joints[k] >= kAxes)
+      throw std::invalid_argument("--joint: expected A1..A6 or E1");
+    for (size_t l = 0; l < k; ++l)
+      if (spec.joints[l] == spec.joints[k])
+        throw std::invalid_argument(std::string("--joint: ") + models::axis_name(spec.joints[k]) + " given twice");
+  }
+  const PoseDefinition* pose = find_pose(spec.joints[0], spec.pose);
+  if (pose == nullptr)
+    throw std::invalid_argument("--pose: unknown pose \"" + spec.pose + "\" (expected transp, shorter, conf1 or conf2)");
+  if (!(spec.payload_kg >= 0 && spec.payload_kg <= 210))
+    throw std::invalid_argument("--payload: expected 0..210 kg, got " + std::to_string(spec.payload_kg));
+  if (spec.payload_kg > 0 && spec.payload_kg < 6)
+    throw std::invalid_argument("--payload: expected 0 or 6..210 kg (the barbell alone weighs 6 kg), got " +
+                                std::to_string(spec.payload_kg));
+  if (!(spec.speed_percent > 0 && spec.speed_percent <= 100))
+    throw std::invalid_argument("--speed: expected 0 < speed <= 100 %, got " + std::to_string(spec.speed_percent));
+  if (!(spec.disc_offset_m >= 0 && spec.disc_offset_m <= 0.3))
+    throw std::invalid_argument("--disc-offset: expected 0..0.3 m (the bar's length), got " +
+                                std::to_string(spec.disc_offset_m));
+  const size_t n = spec.joints.size();
+  if (!spec.start_kuka.empty() && spec.start_kuka.size() != n)
+    throw std::invalid_argument("--start: expected " + std::to_string(n) + " values, got " +
+                                std::to_string(spec.start_kuka.size()));
+  if (!spec.target_kuka.empty() && spec.target_kuka.size() != n)
+    throw std::invalid_argument("--target: expected " + std::to_string(n) + " values, got " +
+                                std::to_string(spec.target_kuka.size()));
+  if (spec.target_kuka.empty() && n > 1)
+    throw std::invalid_argument("--target: expected " + std::to_string(n) + " values for a synchronized motion");
+
+  models::JointVector start_kuka = pose->position, target_kuka = pose->position;
+  target_kuka[pose->joint] = pose->target;
+  for (size_t k = 0; k < n; ++k) {
+    const int axis = spec.joints[k];
+    if (!spec.start_kuka.empty()) start_kuka[axis] = spec.start_kuka[k];
+    if (!spec.target_kuka.empty()) target_kuka[axis] = spec.target_kuka[k];
+  }
+  JointVector start, target;
+  for (int axis = 0; axis < kAxes; ++axis) {
+    start[axis] = models::from_kuka(axis, start_kuka[axis]);
+    target[axis] = models::from_kuka(axis, target_kuka[axis]);
+    const models::AxisData& a = robot.axes[axis];
+    const double tol = 1e-9;
+    for (const auto& [label, value, kuka] : {std::tuple{"start", start[axis], start_kuka[axis]},
+                                             std::tuple{"target", target[axis], target_kuka[axis]}}) {
+      if (!std::isfinite(value) || value < a.lower - tol || value > a.upper + tol)
+        throw std::invalid_argument(std::string("--") + label + ": " + models::axis_name(axis) + " = " +
+                                    kuka_value(axis, kuka) + " is outside the software limits " +
+                                    kuka_value(axis, models::to_kuka(axis, a.lower)) + " .. " +
+                                    kuka_value(axis, models::to_kuka(axis, a.upper)));
+    }
+  }
+  if (start_out) *start_out = start;
+  if (target_out) *target_out = target;
+}
+
+ExperimentResult run_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec) {
+  ExperimentResult out;
+  validate(robot, spec, &out.start, &out.target);
+  const models::Payload payload = models::barbell_payload(spec.payload_kg, spec.disc_offset_m);
+  Twin twin(robot, payload);
+  limiter::ReferenceLimiter limiter(twin.model(), robot);
+  KrC4 controller(twin, limiter);
+  ProgramOptions program;
+  program.speed = spec.speed_percent / 100.0;
+  out.program = controller.run(out.start, {out.target, out.start}, program);
+  if (!out.program.ok()) throw std::runtime_error("controller: " + out.program.error);
+
+  limiter::Recording& rec = out.recording;
+  limiter::RecordingMeta& m = rec.meta;
+  for (size_t k = 0; k < spec.joints.size(); ++k) m.joints += (k ? "," : "") + std::string(models::axis_name(spec.joints[k]));
+  m.pose = spec.pose;
+  m.payload_kg = spec.payload_kg;
+  m.disc_offset_m = spec.disc_offset_m;
+  m.tool_mass_kg = payload.mass;
+  m.tool_com_m = payload.com;
+  m.tool_inertia = payload.thesis_inertia;
+  m.speed_percent = spec.speed_percent;
+  for (int i = 0; i < kAxes; ++i) {
+    m.start_kuka[i] = models::to_kuka(i, out.start[i]);
+    m.target_kuka[i] = models::to_kuka(i, out.target[i]);
+  }
+  m.seed = spec.seed;
+  m.model_hash = models::hash_text(robot.urdf_text);
+  m.dt_s = twin.options().cycle;
+  NoiseSource noise(spec.seed);
+  const size_t n = out.program.time.size();
+  rec.time_s.reserve(n + 1);
+  rec.position_kuka.reserve(n + 1);
+  // The first sample is the pose at rest before the first cycle.
+  auto push = [&](double t, const JointVector& q) {
+    models::JointVector kuka;
+    for (int i = 0; i < kAxes; ++i) kuka[i] = models::to_kuka(i, q[i]) + spec.encoder_noise * noise.normal();
+    rec.time_s.push_back(t);
+    rec.position_kuka.push_back(kuka);
+  };
+  push(0.0, out.start);
+  for (size_t k = 0; k < n; ++k) push(out.program.time[k], out.program.measured[k]);
+  return out;
+}
+
+}  // namespace twin::sim

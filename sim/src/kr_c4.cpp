@@ -1,0 +1,40 @@
+#include "twin/sim/kr_c4.hpp"
+
+namespace twin::sim {
+
+ProgramResult KrC4::run(const JointVector& start, const std::vector<JointVector>& targets,
+                        const ProgramOptions& options) {
+  ProgramResult result;
+  twin_.reset(start);
+  auto record = [&](const CycleSetpoint& sp) {
+    twin_.run_cycle(sp);
+    result.time.push_back(twin_.time());
+    result.measured.push_back(twin_.measured_position());
+    result.commanded.push_back(sp);
+  };
+  auto rest = [&](const JointVector& q) {
+    const CycleSetpoint hold = CycleSetpoint::rest(q, twin_.options().cycle);
+    for (int k = 0; k < options.rest_cycles; ++k) record(hold);
+  };
+  rest(start);
+  JointVector from = start;
+  PtpOptions ptp_options;
+  ptp_options.cycle = twin_.options().cycle;
+  ptp_options.speed = options.speed;
+  for (const JointVector& to : targets) {
+    PtpMotion motion(from, to, limiter_, ptp_options);
+    if (motion.status() != PtpStatus::kOk) {
+      result.status = motion.status();
+      result.error = motion.error();
+      return result;
+    }
+    CycleSetpoint sp;
+    while (motion.step(&sp) == PtpStatus::kOk) record(sp);
+    rest(to);
+    from = to;
+  }
+  result.status = PtpStatus::kFinished;
+  return result;
+}
+
+}  // namespace twin::sim

@@ -1,0 +1,110 @@
+#include "twin/sim/twin.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "twin/limiter/reference_limiter.hpp"
+
+namespace twin::sim {
+
+bool TwinOptions::IsValid(std::string* why) const {
+  if (!(physics_dt > 0 && physics_dt <= 0.001)) {
+    if (why) *why = "physics_dt: expected 0 < dt <= 0.001 s";
+    return false;
+  }
+  const double ratio = cycle / physics_dt;
+  if (!(cycle > 0) || std::abs(ratio - std::round(ratio)) > 1e-9) {
+    if (why) *why = "cycle: expected a whole multiple of physics_dt";
+    return false;
+  }
+  if (!(servo_bandwidth_hz > 0 && servo_damping_ratio > 0)) {
+    if (why) *why = "servo: expected positive bandwidth and damping ratio";
+    return false;
+  }
+  return true;
+}
+
+Twin::Twin(const models::RobotDescription& robot, const models::Payload& payload,
+           const TwinOptions& options)
+    : robot_(robot), options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("twin: " + why);
+  models::MjcfOptions mjcf;
+  mjcf.timestep = options_.physics_dt;
+  mjcf.visual_meshes = false;
+  model_ = models::compile_mjcf(models::make_mjcf(robot_, payload, mjcf), "twin.xml");
+  servo_model_.reset(mj_copyModel(nullptr, model_.get()));
+  for (int i = 0; i < servo_model_->nv; ++i) servo_model_->dof_damping[i] = 0;
+  data_.reset(mj_makeData(model_.get()));
+  servo_data_.reset(mj_makeData(servo_model_.get()));
+  map_ = models::AxisMap::of(model_.get());
+  substeps_ = static_cast<int>(std::lround(options_.cycle / options_.physics_dt));
+  reset(JointVector{0, -M_PI / 2, M_PI / 2, 0, 0, 0, 0});
+}
+
+void Twin::reset(const JointVector& q) {
+  mj_resetData(model_.get(), data_.get());
+  for (int i = 0; i < kAxes; ++i) data_->qpos[map_.qpos[i]] = q[i];
+  mj_forward(model_.get(), data_.get());
+  // Gains from the inertia at this pose: a critically damped axis of the chosen
+  // bandwidth whatever the payload.
+  std::vector<double> full(model_->nv * model_->nv);
+  mj_fullM(model_.get(), full.data(), data_->qM);
+  const double w = 2 * M_PI * options_.servo_bandwidth_hz;
+  for (int i = 0; i < kAxes; ++i) {
+    const int dof = map_.dof[i];
+    const double inertia = full[dof * model_->nv + dof];
+    kp_[i] = inertia * w * w;
+    kd_[i] = 2 * options_.servo_damping_ratio * inertia * w;
+  }
+  time_ = 0;
+}
+
+void Twin::run_cycle(const CycleSetpoint& setpoint) {
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  mjData* sd = servo_data_.get();
+  effort_use_.fill(0);
+  for (int step = 0; step < substeps_; ++step) {
+    // Command at the end of this physics step: the servo leads by one step, as a
+    // drive's interpolator does.
+    const double t = (step + 1) * options_.physics_dt;
+    for (int i = 0; i < kAxes; ++i) {
+      const AxisSetpoint ref = setpoint.at(i, t);
+      sd->qpos[map_.qpos[i]] = ref.q;
+      sd->qvel[map_.dof[i]] = ref.v;
+      sd->qacc[map_.dof[i]] = ref.a;
+    }
+    mj_inverse(servo_model_.get(), sd);
+    for (int i = 0; i < kAxes; ++i) {
+      const AxisSetpoint ref = setpoint.at(i, t);
+      const int dof = map_.dof[i];
+      double tau = sd->qfrc_inverse[dof];
+      const double q = d->qpos[map_.qpos[i]];
+      if (i == 1) tau -= limiter::counterbalance_torque(robot_.drives, ref.q);
+      tau += kp_[i] * (ref.q - q) + kd_[i] * (ref.v - d->qvel[dof]);
+      const double effort = robot_.axes[i].effort;
+      tau = std::clamp(tau, -effort, effort);
+      effort_use_[i] = std::max(effort_use_[i], std::abs(tau) / effort);
+      d->ctrl[map_.actuator[i]] = tau;
+    }
+    d->qfrc_applied[map_.dof[1]] = limiter::counterbalance_torque(robot_.drives, d->qpos[map_.qpos[1]]);
+    mj_step(m, d);
+  }
+  time_ += options_.cycle;
+}
+
+JointVector Twin::measured_position() const {
+  JointVector q;
+  for (int i = 0; i < kAxes; ++i) q[i] = data_->qpos[map_.qpos[i]];
+  return q;
+}
+
+JointVector Twin::measured_velocity() const {
+  JointVector v;
+  for (int i = 0; i < kAxes; ++i) v[i] = data_->qvel[map_.dof[i]];
+  return v;
+}
+
+}  // namespace twin::sim
