@@ -31,7 +31,7 @@
           <inertial pos="0 0 0.14" mass="226" fullinertia="13.53 13.53 24.11 0 0 0"/>
           <geom name="base_link_visual" type="mesh" mesh="mesh_base_link" material="twin_orange" group="1" contype="0" conaffinity="0"/>
           <body name="link_1">
-            <joint name="A1" type="hinge" axis="0 0 -1" range="-3.22885912 3.22885912" armature="600" damping="400"/>
+            <joint name="A1" type="hinge" axis="0 0 -1" range="-3.22885912 3.22885912" armature="520" damping="400"/>
             <inertial pos="0.035 0 0.59" mass="363" fullinertia="29.1 32.47 38.31 0 0 0"/>
             <geom name="link_1_visual" type="mesh" mesh="mesh_link_1" material="twin_orange" group="1" contype="0" conaffinity="0"/>
             <body name="link_2" pos="0.35 0 0.675">

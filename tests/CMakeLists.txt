@@ -2,3 +2,6 @@
 add_library(twin_test_support OBJECT support/mujoco_test_env.cpp)
 target_include_directories(twin_test_support PUBLIC support)
 target_link_libraries(twin_test_support PUBLIC twin_models GTest::gtest)
+
+twin_add_test(chapter2_findings_test chapter2_findings_test.cpp)
+target_link_libraries(chapter2_findings_test PRIVATE twin_sim)

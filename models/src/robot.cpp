@@ -25,18 +25,18 @@ namespace twin::models {
 
 // ================================================================================
 // DRIVE DATA: the one table of drive parameters that are not part of a URDF.
-// All values are ESTIMATES (placeholders for the controller owner to tune); see
+// All values are ESTIMATES (calibrated as models/README.md says); see
 // models/README.md, "Drive data". Order: A1, A2, A3, A4, A5, A6, E1 (SI units).
 // --------------------------------------------------------------------------------
 namespace drive_table {
 // Reflected motor + gear inertia (kg m^2; E1: kg), written to the MJCF armature.
-constexpr JointVector kArmature = {600, 600, 250, 30, 25, 10, 200};
+constexpr JointVector kArmature = {520, 600, 250, 30, 25, 10, 200};
 // Time for a drive to ramp its torque (force) from 0 to the full effort (s).
 constexpr JointVector kTorqueRampTime = {0.15, 0.15, 0.15, 0.1, 0.1, 0.1, 0.2};
 // Acceleration caps (rad/s^2; E1 m/s^2). A1..A3 are set so high they never bind.
-constexpr JointVector kAccelCap = {100, 100, 100, 16, 14, 18, 3.0};
+constexpr JointVector kAccelCap = {100, 100, 100, 16, 30, 48, 3.0};
 // Jerk caps (rad/s^3; E1 m/s^3).
-constexpr JointVector kJerkCap = {1000, 1000, 1000, 80, 70, 90, 12};
+constexpr JointVector kJerkCap = {1000, 1000, 1000, 80, 300, 470, 12};
 // A2 counterbalance: torque = kCounterbalanceTorque * cos(A2) (N m).
 constexpr double kCounterbalanceTorque = 3000;
 }  // namespace drive_table

@@ -278,7 +278,12 @@ double PtpMotion::next_jerk() {
     const double v_next = v_ + a_ * dt;
     const double a_cruise = std::sqrt(2 * lim.j * std::max(0.0, lim.v - v_next));
     const double u_vmax = 2 * (lim.v - v_next) / (dt * dt);  // next v <= V
-    double u_hi = std::min({lim.j, (lim.a_pos - a_) / dt, (a_cruise - a_) / dt, u_vmax});
+    double u_velocity = std::min((a_cruise - a_) / dt, u_vmax);
+    // Close to the limit, two pieces land exactly on v = V, a = 0 (one piece cannot
+    // meet both, and would chatter around the limit).
+    const double u1 = (lim.v - v_ - 1.5 * a_ * dt) / (dt * dt), u2 = -a_ / dt - u1;
+    if (std::abs(u1) <= lim.j && std::abs(u2) <= lim.j) u_velocity = u1;
+    double u_hi = std::min({lim.j, (lim.a_pos - a_) / dt, u_velocity});
     double u_lo = std::max(-lim.j, (-lim.a_neg - a_) / dt);
     if (u_lo > u_hi) u_lo = u_hi = std::clamp(u_hi, -lim.j, lim.j);  // a limit fell below |a|
     auto stops_in_time = [&](double jerk) {

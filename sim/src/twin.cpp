@@ -67,9 +67,8 @@ void Twin::run_cycle(const CycleSetpoint& setpoint) {
   mjData* sd = servo_data_.get();
   effort_use_.fill(0);
   for (int step = 0; step < substeps_; ++step) {
-    // Command at the end of this physics step: the servo leads by one step, as a
-    // drive's interpolator does.
-    const double t = (step + 1) * options_.physics_dt;
+    // The command at the physics state's own time: PD on q(t) against q_ref(t).
+    const double t = step * options_.physics_dt;
     for (int i = 0; i < kAxes; ++i) {
       const AxisSetpoint ref = setpoint.at(i, t);
       sd->qpos[map_.qpos[i]] = ref.q;
