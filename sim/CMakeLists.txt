@@ -6,5 +6,5 @@ add_library(twin_sim
 target_include_directories(twin_sim PUBLIC include)
 target_link_libraries(twin_sim PUBLIC twin_limiter twin_models)
 
-twin_add_test(sim_test tests/ptp_test.cpp tests/twin_test.cpp)
+twin_add_test(sim_test tests/ptp_test.cpp tests/ptp_reference_test.cpp tests/twin_test.cpp)
 target_link_libraries(sim_test PRIVATE twin_sim)

@@ -238,12 +238,15 @@ TEST(Urdf, LoadDefaultRobot) {
   EXPECT_NEAR(r.axes[1].upper, deg(-5), 1e-8);
   EXPECT_NEAR(r.axes[5].rated_velocity, deg(219), 1e-8);
   EXPECT_DOUBLE_EQ(r.axes[kE1].rated_velocity, 1.96);
-  const double armature[] = {600, 600, 250, 30, 25, 10, 200};
-  for (int i = 0; i < kAxes; ++i) EXPECT_DOUBLE_EQ(r.axes[i].armature, armature[i]);
-  EXPECT_DOUBLE_EQ(r.drives.counterbalance_torque, 3000);
-  EXPECT_DOUBLE_EQ(r.drives.accel_cap[3], 16);
-  EXPECT_DOUBLE_EQ(r.drives.jerk_cap[kE1], 12);
-  EXPECT_DOUBLE_EQ(r.drives.torque_ramp_time[0], 0.15);
+  // Drive data is physical: positive everywhere (its values are calibrated against
+  // the thesis in tests/chapter2_findings_test.cpp, not pinned here).
+  for (int i = 0; i < kAxes; ++i) {
+    EXPECT_GT(r.axes[i].armature, 0) << axis_name(i);
+    EXPECT_GT(r.drives.accel_cap[i], 0) << axis_name(i);
+    EXPECT_GT(r.drives.jerk_cap[i], 0) << axis_name(i);
+    EXPECT_GT(r.drives.torque_ramp_time[i], 0) << axis_name(i);
+  }
+  EXPECT_GT(r.drives.counterbalance_torque, 0);
   EXPECT_EQ(hash_text(r.urdf_text).size(), 16u);
 }
 

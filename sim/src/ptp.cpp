@@ -244,8 +244,11 @@ PtpStatus PtpMotion::step(CycleSetpoint* out) {
 double PtpMotion::braking_jerk(double s, double v, double a) const {
   const double dt = options_.cycle / options_.pieces;
   const PathLimits lim = path_limits(s);
+  // The braking limit where the piece ends, since the acceleration reached must
+  // hold there.
+  const double a_neg_next = path_limits(s + v * dt).a_neg;
   // Ramp the acceleration down (to at most the braking limit) ...
-  const double u_down = std::max(-lim.j, (-lim.a_neg - a) / dt);
+  const double u_down = std::max(-lim.j, (-a_neg_next - a) / dt);
   const PathState down = propagate({s, v, a}, u_down, dt);
   // ... unless ramping it back to zero from there would already reverse the motion.
   if (down.a < 0 && down.v - down.a * down.a / (2 * lim.j) < 0) return std::min(lim.j, -a / dt);
@@ -283,8 +286,9 @@ double PtpMotion::next_jerk() {
     // meet both, and would chatter around the limit).
     const double u1 = (lim.v - v_ - 1.5 * a_ * dt) / (dt * dt), u2 = -a_ / dt - u1;
     if (std::abs(u1) <= lim.j && std::abs(u2) <= lim.j) u_velocity = u1;
-    double u_hi = std::min({lim.j, (lim.a_pos - a_) / dt, u_velocity});
-    double u_lo = std::max(-lim.j, (-lim.a_neg - a_) / dt);
+    const PathLimits ahead = path_limits(s_ + v_ * dt);  // where this piece ends
+    double u_hi = std::min({lim.j, (ahead.a_pos - a_) / dt, u_velocity});
+    double u_lo = std::max(-lim.j, (-ahead.a_neg - a_) / dt);
     if (u_lo > u_hi) u_lo = u_hi = std::clamp(u_hi, -lim.j, lim.j);  // a limit fell below |a|
     auto stops_in_time = [&](double jerk) {
       const PathState next = propagate(x, jerk, dt);

@@ -1,0 +1,48 @@
+// The PTP against the reference Limiter on the real model: limits that change along
+// the motion with gravity and, for synchronized motions, with the whole pose.
+#include <gtest/gtest.h>
+
+#include "mujoco_test_env.hpp"
+#include "ptp_properties.hpp"
+#include "twin/limiter/reference_limiter.hpp"
+#include "twin/sim/experiment.hpp"
+
+namespace twin::sim {
+namespace {
+
+class PtpReferenceTest : public twin::testing::MujocoTest {
+ protected:
+  void check(double payload, const models::JointVector& from_kuka, const models::JointVector& to_kuka,
+             double speed = 1.0) {
+    const models::RobotDescription robot = models::load_default_robot();
+    const models::ModelPtr model =
+        models::compile_mjcf(models::make_mjcf(robot, models::barbell_payload(payload), {0.001, false}));
+    limiter::ReferenceLimiter lim(model.get(), robot);
+    JointVector start, target;
+    for (int i = 0; i < kAxes; ++i) {
+      start[i] = models::from_kuka(i, from_kuka[i]);
+      target[i] = models::from_kuka(i, to_kuka[i]);
+    }
+    int checked = 0;
+    testing::check_properties(start, target, lim, speed, &checked);
+    std::printf("[ measured ] %d cycles at >= 98 %% of a limit (payload %g kg, speed %g %%)\n", checked, payload,
+                speed * 100);
+    EXPECT_GT(checked, 100);
+  }
+};
+
+TEST_F(PtpReferenceTest, A2UnderGravityInConf1With176kg) {
+  const PoseDefinition* pose = find_pose(1, "conf1");
+  models::JointVector to = pose->position;
+  to[1] = pose->target;
+  check(176, pose->position, to);
+  check(176, to, pose->position);
+}
+
+TEST_F(PtpReferenceTest, SevenAxesSynchronizedWith176kg) {
+  check(176, {-90, -120, 110, -90, -60, -90, -4000}, {90, -60, 60, 90, 60, 90, -2000});
+  check(76, {-90, -120, 110, -90, -60, -90, -4000}, {90, -60, 60, 90, 60, 90, -2000}, 0.5);
+}
+
+}  // namespace
+}  // namespace twin::sim
