@@ -5,3 +5,5 @@ target_link_libraries(twin_test_support PUBLIC twin_models GTest::gtest)
 
 twin_add_test(chapter2_findings_test chapter2_findings_test.cpp)
 target_link_libraries(chapter2_findings_test PRIVATE twin_sim)
+
+add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)

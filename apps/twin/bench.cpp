@@ -55,24 +55,27 @@ void register_bench(CLI::App& app) {
         start[i] = models::from_kuka(i, motion.start_kuka[i]);
         target[i] = models::from_kuka(i, motion.target_kuka[i]);
       }
-      std::vector<double> factors, cycle_us;
+      std::vector<double> factors, cycle_us, setup_ms;
       double sim_s = 0;
       for (int r = 0; r < o->repeat; ++r) {
         const auto t0 = Clock::now();
-        // Model compile and Limiter set-up count: record-grid pays them per file.
+        // Set-up (MJCF compile, Limiter) is timed on its own: record-grid pays it
+        // once per file, a running twin once.
         sim::Twin twin(robot, models::barbell_payload(176));
         limiter::ReferenceLimiter limiter(twin.model(), robot);
         sim::KrC4 controller(twin, limiter);
         sim::ProgramOptions program;
         program.rest_cycles = 0;
+        const auto t1 = Clock::now();
         const sim::ProgramResult result = controller.run(start, {target, start}, program);
-        const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+        const double wall = std::chrono::duration<double>(Clock::now() - t1).count();
         if (!result.ok()) throw std::runtime_error("bench motion failed: " + result.error);
         sim_s = result.time.back();
         factors.push_back(sim_s / wall);
         cycle_us.push_back(wall / result.time.size() * 1e6);
+        setup_ms.push_back(std::chrono::duration<double>(t1 - t0).count() * 1e3);
       }
-      const Percentiles f = percentiles(factors), c = percentiles(cycle_us);
+      const Percentiles f = percentiles(factors), c = percentiles(cycle_us), u = percentiles(setup_ms);
       nlohmann::json summary = {{"motion_s", sim_s},
                                 {"repeat", o->repeat},
                                 {"realtime_factor_p50", f.p50},
@@ -81,12 +84,18 @@ void register_bench(CLI::App& app) {
                                 {"realtime_factor_min", *std::min_element(factors.begin(), factors.end())},
                                 {"cycle_us_p50", c.p50},
                                 {"cycle_us_p99", c.p99},
-                                {"cycle_us_max", c.max}};
+                                {"cycle_us_max", c.max},
+                                {"setup_ms_p50", u.p50},
+                                {"setup_ms_p99", u.p99},
+                                {"setup_ms_max", u.max}};
       if (!o->json) {
         std::printf("7-axis PTP, 176 kg, %.2f s of motion, %d runs on one core\n", sim_s, o->repeat);
-        std::printf("  real-time factor: p50 %.0fx  p99 %.0fx  max %.0fx  (min %.0fx)\n", f.p50, f.p99, f.max,
+        std::printf("  real-time factor of the running twin: p50 %.0fx  p99 %.0fx  max %.0fx  (min %.0fx)\n", f.p50, f.p99, f.max,
                     summary["realtime_factor_min"].get<double>());
-        std::printf("  wall per 4 ms cycle (us, incl. set-up): p50 %.1f  p99 %.1f  max %.1f\n", c.p50, c.p99, c.max);
+        std::printf("  wall per 4 ms cycle (PTP + 4 physics steps with servo, us): p50 %.1f  p99 %.1f  max %.1f\n",
+                    c.p50, c.p99, c.max);
+        std::printf("  set-up per run (MJCF compile, Limiter, ms): p50 %.1f  p99 %.1f  max %.1f\n", u.p50, u.p99,
+                    u.max);
       }
       if (o->grid) {
         const fs::path dir = fs::temp_directory_path() / ("twin-bench-grid-" + std::to_string(::getpid()));

@@ -157,7 +157,7 @@ double PtpMotion::braking_stop(double s, double v, double a) const {
     const PathLimits lim = path_limits(x.s);
     // Rest, up to rounding (a velocity of 1e-20 would otherwise never end).
     if (x.v <= 1e-12 * lim.v) return x.s;
-    const double u = braking_jerk(x.s, x.v, x.a);
+    const double u = braking_jerk(x.s, x.v, x.a, lim);
     // Less velocity left than one piece of braking jerk removes: it stops within
     // about a piece, a few nanometres on.
     if (u == 0 && x.a >= 0) return x.s + x.v * dt;
@@ -241,9 +241,8 @@ PtpStatus PtpMotion::step(CycleSetpoint* out) {
   return PtpStatus::kOk;
 }
 
-double PtpMotion::braking_jerk(double s, double v, double a) const {
+double PtpMotion::braking_jerk(double s, double v, double a, const PathLimits& lim) const {
   const double dt = options_.cycle / options_.pieces;
-  const PathLimits lim = path_limits(s);
   // The braking limit where the piece ends, since the acceleration reached must
   // hold there.
   const double a_neg_next = path_limits(s + v * dt).a_neg;
@@ -256,12 +255,15 @@ double PtpMotion::braking_jerk(double s, double v, double a) const {
 }
 
 bool PtpMotion::far_from_braking(double s, double v, double a) const {
-  // A generous bound on the braking distance under the weakest limits anywhere on
-  // the path: ramp a down to zero, then brake from the velocity reached.
-  const double v_top = v + std::max(a, 0.0) * std::max(a, 0.0) / (2 * weakest_.j);
-  const double t_brake = std::max(a, 0.0) / weakest_.j + v_top / weakest_.a_neg + weakest_.a_neg / weakest_.j;
-  const double margin = 2 * options_.cycle * v_top;
-  return 1.0 - s > v_top * t_brake + margin;
+  // An upper bound on the braking distance: the weakest limits anywhere on the path
+  // (lower limits only lengthen a stop), continuous time, plus two cycles of slack
+  // for the discrete steps. First a > 0 is ramped down, then v_top is braked.
+  const double ap = std::max(a, 0.0);
+  const double v_top = v + ap * ap / (2 * weakest_.j);
+  const double ramp = v_top * ap / weakest_.j;
+  const double A = weakest_.a_neg, J = weakest_.j;
+  const double brake = v_top >= A * A / J ? v_top * (v_top / A + A / J) / 2 : v_top * std::sqrt(v_top / J);
+  return 1.0 - s > ramp + brake + 2 * options_.cycle * v_top;
 }
 
 double PtpMotion::next_jerk() {
@@ -271,7 +273,7 @@ double PtpMotion::next_jerk() {
     u = landing_[landing_next_++];
   } else if (braking_) {
     // Committed: the braking manoeuvre that was simulated, piece by piece.
-    u = braking_jerk(s_, v_, a_);
+    u = braking_jerk(s_, v_, a_, path_limits(s_));
   } else {
     const PathLimits lim = path_limits(s_);
     const PathState x{s_, v_, a_};

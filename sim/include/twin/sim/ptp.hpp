@@ -84,8 +84,8 @@ class PtpMotion {
   PathLimits path_limits(double s) const;
   // Stop position of the braking manoeuvre from (s, v, a).
   double braking_stop(double s, double v, double a) const;
-  // The braking manoeuvre's jerk for one piece from (s, v, a).
-  double braking_jerk(double s, double v, double a) const;
+  // The braking manoeuvre's jerk for one piece from (s, v, a); lim = limits at s.
+  double braking_jerk(double s, double v, double a, const PathLimits& lim) const;
   // True when the braking distance is surely shorter than what is left.
   bool far_from_braking(double s, double v, double a) const;
   bool try_landing();

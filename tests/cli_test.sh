@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The `twin` program as a user meets it: determinism of recordings and a one-line
+# error, a non-zero exit and no file for every bad input.
+set -u
+twin="$1"
+dir="$(mktemp -d)"
+trap 'rm -rf "$dir"' EXIT
+failures=0
+passes=0
+check() {  # check NAME CONDITION...
+  local name="$1"; shift
+  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; failures=$((failures + 1)); fi
+}
+
+# Same seed, same bytes; another seed, other bytes.
+"$twin" record --joint A4 --pose shorter --payload 16 --seed 7 --out "$dir/a.csv" --json > "$dir/a.json"
+"$twin" record --joint A4 --pose shorter --payload 16 --seed 7 --out "$dir/b.csv" > /dev/null
+"$twin" record --joint A4 --pose shorter --payload 16 --seed 8 --out "$dir/c.csv" > /dev/null
+check "same seed gives identical bytes" cmp -s "$dir/a.csv" "$dir/b.csv"
+check "another seed gives other bytes" bash -c "! cmp -s '$dir/a.csv' '$dir/c.csv'"
+for key in file samples dt_s duration_s axis max_abs_v max_abs_a max_abs_j; do
+  check "record --json has $key" grep -q "\"$key\"" "$dir/a.json"
+done
+check "record --json is one line" test "$(wc -l < "$dir/a.json")" -eq 1
+
+# Bad inputs: exit code != 0, exactly one line on stderr naming the problem, no file.
+bad() {  # bad NAME EXPECTED_WORD ARGS...
+  local name="$1" word="$2"; shift 2
+  local out="$dir/bad.csv"
+  rm -f "$out"
+  "$twin" "$@" --out "$out" > /dev/null 2> "$dir/err"
+  local rc=$?
+  check "$name: non-zero exit" test "$rc" -ne 0
+  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
+  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+  check "$name: nothing written" test ! -e "$out"
+  check "$name: no temporary left" bash -c "! ls '$dir' | grep -q tmp"
+}
+bad "unknown pose" "--pose" record --joint A1 --pose nowhere
+bad "unknown joint" "--joint" record --joint A9
+bad "payload too heavy" "--payload" record --payload 250
+bad "negative payload" "--payload" record --payload -1
+bad "target outside the software limits" "software limits" record --joint A2 --target 10
+bad "target count" "--target" record --joint A1,A2 --target 10
+bad "speed" "--speed" record --speed 0
+
+# A folder in the way of the output file: the write fails cleanly.
+mkdir -p "$dir/blocked.csv"
+"$twin" record --out "$dir/blocked.csv" > /dev/null 2> "$dir/err"
+check "unwritable output: non-zero exit" test $? -ne 0
+check "unwritable output: one line naming the file" bash -c "test \$(wc -l < '$dir/err') -eq 1 && grep -q blocked.csv '$dir/err'"
+
+echo "cli: $passes passed, $failures failed"
+test "$failures" -eq 0
