@@ -50,5 +50,14 @@ mkdir -p "$dir/blocked.csv"
 check "unwritable output: non-zero exit" test $? -ne 0
 check "unwritable output: one line naming the file" bash -c "test \$(wc -l < '$dir/err') -eq 1 && grep -q blocked.csv '$dir/err'"
 
+# A small but real grid: one axis (34 experiments), then resumed after a loss.
+"$twin" record-grid --joint E1 --out "$dir/grid" --json > "$dir/grid.json" 2> /dev/null
+check "grid: 34 files for one axis" test "$(ls "$dir/grid/E1" | wc -l)" -eq 34
+check "grid: summary says 34 recorded" grep -q '"recorded":34' "$dir/grid.json"
+rm "$dir/grid/E1/conf1_076kg.csv"
+"$twin" record-grid --joint E1 --out "$dir/grid" --json > "$dir/grid2.json" 2> /dev/null
+check "grid: resumes, recording only the missing file" grep -q '"recorded":1' "$dir/grid2.json"
+check "grid: no temporaries" bash -c "! ls '$dir/grid/E1' | grep -q tmp"
+
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0

@@ -102,7 +102,7 @@ void register_bench(CLI::App& app) {
         fs::remove_all(dir);
         const std::string self = fs::read_symlink("/proc/self/exe").string();
         const std::string command = "'" + self + "' record-grid --out '" + dir.string() + "' --json > '" +
-                                    (dir.string() + ".json") + "'";
+                                    (dir.string() + ".json") + "' 2>/dev/null";
         const auto t0 = Clock::now();
         const int rc = std::system(command.c_str());
         const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
