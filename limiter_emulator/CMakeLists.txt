@@ -6,5 +6,5 @@ add_library(twin_limiter
 target_include_directories(twin_limiter PUBLIC include)
 target_link_libraries(twin_limiter PUBLIC twin_models)
 
-twin_add_test(limiter_test tests/reference_limiter_test.cpp tests/derivation_test.cpp)
+twin_add_test(limiter_test tests/reference_limiter_test.cpp tests/derivation_test.cpp tests/recording_test.cpp)
 target_link_libraries(limiter_test PRIVATE twin_limiter)
