@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <complex>
+
+#include <Eigen/Dense>
 #include <stdexcept>
 
 namespace twin::limiter {
@@ -105,6 +107,52 @@ Derivatives derive(const std::vector<double>& position, double dt, const Derivat
   butterworth_zero_phase(&out.a, dt, options.order, options.cutoff_hz);
   out.j = differentiate(out.a, dt, options.difference);
   butterworth_zero_phase(&out.j, dt, options.order, options.cutoff_hz);
+  return out;
+}
+
+bool KalmanOptions::IsValid(std::string* why) const {
+  if (!(process_noise > 0 && measurement_noise > 0)) {
+    if (why) *why = "kalman: expected positive process_noise and measurement_noise";
+    return false;
+  }
+  return true;
+}
+
+Derivatives derive_kalman(const std::vector<double>& position, double dt, const KalmanOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("derivation: " + why);
+  if (!(dt > 0)) throw std::invalid_argument("derivation: dt: expected > 0");
+  if (position.size() < 4) throw std::invalid_argument("derivation: expected at least 4 samples, got " +
+                                                       std::to_string(position.size()));
+  using Mat4 = Eigen::Matrix4d;
+  using Vec4 = Eigen::Vector4d;
+  Mat4 A;
+  A << 1, dt, dt * dt / 2, dt * dt * dt / 6, 0, 1, dt, dt * dt / 2, 0, 0, 1, dt, 0, 0, 0, 1;
+  const Vec4 B(dt * dt * dt / 6, dt * dt / 2, dt, 1);
+  const Mat4 Q = options.process_noise * B * B.transpose();
+  // Steady state of the predictor's Riccati recursion (observability makes it converge).
+  Mat4 P = Mat4::Identity();
+  Vec4 K = Vec4::Zero();
+  for (int it = 0; it < 100000; ++it) {
+    const double s = P(0, 0) + options.measurement_noise;
+    const Vec4 K_next = A * P.col(0) / s;
+    const Mat4 P_next = A * P * A.transpose() - K_next * s * K_next.transpose() + Q;
+    const bool converged = (K_next - K).norm() <= 1e-14 * K_next.norm();
+    K = K_next;
+    P = 0.5 * (P_next + P_next.transpose());
+    if (converged && it > 10) break;
+  }
+  Derivatives out;
+  out.v.resize(position.size());
+  out.a.resize(position.size());
+  out.j.resize(position.size());
+  Vec4 x(position[0], 0, 0, 0);
+  for (size_t k = 0; k < position.size(); ++k) {
+    out.v[k] = x(1);
+    out.a[k] = x(2);
+    out.j[k] = x(3);
+    x = A * x + K * (position[k] - x(0));  // (A - K C) x + K y
+  }
   return out;
 }
 

@@ -51,3 +51,56 @@ TEST(Derivation, RejectsBadOptions) {
 
 }  // namespace
 }  // namespace twin::limiter
+
+namespace twin::limiter {
+namespace {
+
+// The sample shift that best aligns an estimate with the truth (positive: late).
+int lag_samples(const std::vector<double>& estimate, const std::vector<double>& truth) {
+  int best = 0;
+  double best_err = 1e300;
+  for (int shift = -20; shift <= 20; ++shift) {
+    double err = 0;
+    for (size_t k = 40; k + 40 < truth.size(); ++k) {
+      const double d = estimate[k + shift] - truth[k];
+      err += d * d;
+    }
+    if (err < best_err) best_err = err, best = shift;
+  }
+  return best;
+}
+
+TEST(Derivation, KalmanLagsAndForwardDifferencesDoNot) {
+  // Figure 2-10's finding on a motion with known derivatives: a sine acceleration.
+  const double dt = 0.004, period = 0.8;
+  const int n = 1000;
+  std::vector<double> x(n), a_true(n);
+  const double w = 2 * M_PI / period;
+  for (int k = 0; k < n; ++k) {
+    const double t = k * dt;
+    x[k] = -std::sin(w * t) / (w * w);
+    a_true[k] = std::sin(w * t);
+  }
+  const Derivatives ffd = derive(x, dt), kalman = derive_kalman(x, dt);
+  // Compare FFD's acceleration with the truth at the sample it estimates (k + 1).
+  std::vector<double> a_ffd(n);
+  for (int k = 0; k + 1 < n; ++k) a_ffd[k + 1] = ffd.a[k];
+  const int lag_ffd = lag_samples(a_ffd, a_true), lag_kalman = lag_samples(kalman.a, a_true);
+  std::printf("[ measured ] acceleration lag: FFD %d samples, Kalman %d samples (%.0f ms)\n", lag_ffd, lag_kalman,
+              lag_kalman * dt * 1000);
+  EXPECT_LE(std::abs(lag_ffd), 1);
+  EXPECT_GE(lag_kalman, 2);
+  // The Kalman estimate still follows the amplitude, roughly.
+  double peak = 0;
+  for (int k = 200; k < n; ++k) peak = std::max(peak, std::abs(kalman.a[k]));
+  EXPECT_NEAR(peak, 1.0, 0.25);  // the thesis saw other maxima too
+}
+
+TEST(Derivation, KalmanRejectsBadOptions) {
+  KalmanOptions o;
+  o.measurement_noise = 0;
+  EXPECT_THROW(derive_kalman(std::vector<double>(10, 0.0), 0.004, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace twin::limiter

@@ -29,6 +29,21 @@ struct Derivatives {
 Derivatives derive(const std::vector<double>& position, double dt,
                    const DerivationOptions& options = {});
 
+// The Kalman estimator of section 2-2: a 4th-order integrator (position, v, a, j)
+// observed through the position only, run as the thesis's eq. 2-7 predictor
+// x(k+1) = (A - K C) x(k) + K y(k) with the steady-state gain K. K comes from the
+// Riccati recursion for jerk driven by white noise of variance `process_noise`
+// (per cycle, in units^2/s^6) and a position noise of variance
+// `measurement_noise`; only their ratio matters (the defaults suit positions in
+// deg with the twin's 1e-5 deg encoder noise). Causal, hence the lag the thesis
+// saw in figure 2-10.
+struct KalmanOptions {
+  double process_noise = 1e-2;
+  double measurement_noise = 1e-10;
+  bool IsValid(std::string* why) const;
+};
+Derivatives derive_kalman(const std::vector<double>& position, double dt, const KalmanOptions& options = {});
+
 // Zero-phase Butterworth low-pass (forward-backward), in place.
 void butterworth_zero_phase(std::vector<double>* signal, double dt, int order, double cutoff_hz);
 
