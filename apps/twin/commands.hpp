@@ -54,7 +54,4 @@ void add_motion_options(CLI::App* cmd, MotionOptions* options);
 // Fills options->spec.joints from options->joints.
 void finish_motion_options(MotionOptions* options);
 
-nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
-                                   const ProfileSummary& profile);
-
 }  // namespace twin::app

@@ -70,6 +70,8 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o) {
 
 void finish_motion_options(MotionOptions* o) { o->spec.joints = parse_joints(o->joints); }
 
+namespace {
+
 nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
                                    const ProfileSummary& profile) {
   const double dt = rec.meta.dt_s;
@@ -86,8 +88,6 @@ nlohmann::json record_summary_json(const std::string& file, const limiter::Recor
           {"pose", rec.meta.pose},
           {"seed", rec.meta.seed}};
 }
-
-namespace {
 
 void make_parent(const std::string& file) {
   const fs::path parent = fs::path(file).parent_path();

@@ -6,12 +6,6 @@
 
 namespace twin::limiter {
 
-double counterbalance_torque(const models::DriveData& drives, double a2) {
-  // Gravity pushes A2 towards + (arm down) most strongly with the arm horizontal
-  // (A2 = 0); the spring pushes back in proportion.
-  return -drives.counterbalance_torque * std::cos(a2);
-}
-
 bool ReferenceLimiter::Options::IsValid(std::string* why) const {
   if (!(effort_share > 0 && effort_share <= 1)) {
     if (why) *why = "effort_share: expected 0 < x <= 1, got " + std::to_string(effort_share);
@@ -55,7 +49,7 @@ Status ReferenceLimiter::limits(const LimiterInput& state, Limits* out) {
     const int dof = map_.dof[i];
     const double inertia = d->qM[model_->dof_Madr[dof]];
     double gravity = d->qfrc_bias[dof];
-    if (i == 1) gravity -= counterbalance_torque(robot_.drives, state.q[i]);
+    if (i == 1) gravity -= models::counterbalance_torque(robot_.drives, state.q[i]);
     physics_.inertia[i] = inertia;
     physics_.gravity[i] = gravity;
 

@@ -259,4 +259,8 @@ std::string hash_text(const std::string& text) {
   return buf;
 }
 
+double counterbalance_torque(const DriveData& drives, double a2) {
+  return -drives.counterbalance_torque * std::cos(a2);
+}
+
 }  // namespace twin::models

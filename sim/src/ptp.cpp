@@ -138,18 +138,6 @@ PtpMotion::PathLimits PtpMotion::path_limits(double s) const {
           p.j + w * (q.j - p.j)};
 }
 
-limiter::AxisLimits PtpMotion::axis_limits(int axis, double s) const {
-  if (table_.empty()) return {};
-  const int n = static_cast<int>(table_.size());
-  const double x = std::clamp(s, 0.0, 1.0) * (n - 1);
-  const int k = std::min(static_cast<int>(x), n - 2);
-  const double w = x - k;
-  const limiter::AxisLimits& p = table_[k].axis[axis];
-  const limiter::AxisLimits& q = table_[k + 1].axis[axis];
-  return {p.velocity + w * (q.velocity - p.velocity), p.accel_pos + w * (q.accel_pos - p.accel_pos),
-          p.accel_neg + w * (q.accel_neg - p.accel_neg), p.jerk + w * (q.jerk - p.jerk)};
-}
-
 double PtpMotion::braking_stop(double s, double v, double a) const {
   const double dt = options_.cycle / options_.pieces;
   PathState x{s, v, a};

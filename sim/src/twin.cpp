@@ -4,7 +4,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "twin/limiter/reference_limiter.hpp"
 
 namespace twin::sim {
 
@@ -52,12 +51,10 @@ void Twin::reset(const JointVector& q) {
   mj_forward(model_.get(), data_.get());
   // Gains from the inertia at this pose: a critically damped axis of the chosen
   // bandwidth whatever the payload.
-  std::vector<double> full(model_->nv * model_->nv);
-  mj_fullM(model_.get(), full.data(), data_->qM);
   const double w = 2 * M_PI * options_.servo_bandwidth_hz;
   for (int i = 0; i < kAxes; ++i) {
     const int dof = map_.dof[i];
-    const double inertia = full[dof * model_->nv + dof];
+    const double inertia = data_->qM[model_->dof_Madr[dof]];
     kp_[i] = inertia * w * w;
     kd_[i] = 2 * options_.servo_damping_ratio * inertia * w;
   }
@@ -68,7 +65,6 @@ void Twin::run_cycle(const CycleSetpoint& setpoint) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
   mjData* sd = servo_data_.get();
-  effort_use_.fill(0);
   for (int step = 0; step < substeps_; ++step) {
     // The command at the physics state's own time: PD on q(t) against q_ref(t).
     const double t = step * options_.physics_dt;
@@ -91,14 +87,13 @@ void Twin::run_cycle(const CycleSetpoint& setpoint) {
       const int dof = map_.dof[i];
       double tau = sd->qfrc_inverse[dof] + sm->dof_armature[dof] * ref.a;
       const double q = d->qpos[map_.qpos[i]];
-      if (i == 1) tau -= limiter::counterbalance_torque(robot_.drives, ref.q);
+      if (i == 1) tau -= models::counterbalance_torque(robot_.drives, ref.q);
       tau += kp_[i] * (ref.q - q) + kd_[i] * (ref.v - d->qvel[dof]);
       const double effort = robot_.axes[i].effort;
       tau = std::clamp(tau, -effort, effort);
-      effort_use_[i] = std::max(effort_use_[i], std::abs(tau) / effort);
       d->ctrl[map_.actuator[i]] = tau;
     }
-    d->qfrc_applied[map_.dof[1]] = limiter::counterbalance_torque(robot_.drives, d->qpos[map_.qpos[1]]);
+    d->qfrc_applied[map_.dof[1]] = models::counterbalance_torque(robot_.drives, d->qpos[map_.qpos[1]]);
     mj_step(m, d);
   }
   time_ += options_.cycle;

@@ -54,8 +54,4 @@ class ReferenceLimiter final : public Limiter {
   Physics physics_;
 };
 
-// A2's counterbalance torque at the given A2 angle (rad): shared by the physics
-// (applied to the joint) and the Limiter (subtracted from gravity).
-double counterbalance_torque(const models::DriveData& drives, double a2);
-
 }  // namespace twin::limiter

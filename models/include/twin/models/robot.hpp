@@ -53,6 +53,12 @@ struct DriveData {
   double counterbalance_torque = 0;
 };
 
+// A2's counterbalance torque (N m) at the A2 angle a2 (rad): shared by the physics
+// (applied to the joint) and the Limiter (subtracted from gravity). Gravity pushes
+// A2 towards + (arm down) most with the arm horizontal (A2 = 0); the spring pushes
+// back in proportion.
+double counterbalance_torque(const DriveData& drives, double a2);
+
 struct RobotDescription {
   std::array<AxisData, kAxes> axes;
   DriveData drives;

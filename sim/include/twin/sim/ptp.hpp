@@ -72,9 +72,6 @@ class PtpMotion {
   // (then `out` holds the target at rest). Allocation-free.
   PtpStatus step(CycleSetpoint* out);
 
-  // The limits of one axis at path parameter s (interpolated table, speed applied).
-  limiter::AxisLimits axis_limits(int axis, double s) const;
-  double path_position() const { return s_; }
   bool moving(int axis) const { return moving_[axis]; }
 
  private:

@@ -40,8 +40,6 @@ class Twin {
   const mjModel* model() const { return model_.get(); }
   const models::RobotDescription& robot() const { return robot_; }
   const TwinOptions& options() const { return options_; }
-  // Largest |applied torque| / effort over the last run_cycle, per axis.
-  const JointVector& effort_use() const { return effort_use_; }
 
  private:
   models::RobotDescription robot_;
@@ -51,7 +49,7 @@ class Twin {
   models::DataPtr data_;
   models::DataPtr servo_data_;
   models::AxisMap map_;
-  JointVector kp_{}, kd_{}, effort_use_{};
+  JointVector kp_{}, kd_{};
   int substeps_ = 4;
   double time_ = 0;
 };
