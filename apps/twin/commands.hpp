@@ -7,7 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/dataset.hpp"
 #include "twin/limiter/derivation.hpp"
+#include "twin/limiter/training.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::app {
@@ -17,6 +20,15 @@ void register_record_grid(CLI::App& app);
 void register_demo(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_model(CLI::App& app);
+void register_learning(CLI::App& app);  // derive, train, evaluate
+
+// The thesis's grid (table 2-7) for `joints`, recorded into DIR/<AXIS>/ by `jobs`
+// threads; files already there are kept (resumable). Progress on stderr.
+struct GridSummary {
+  size_t experiments = 0, recorded = 0;
+  double wall_s = 0;
+};
+GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs);
 
 // Commands run inside CLI11 callbacks; they report their status here.
 int exit_code();
@@ -53,5 +65,25 @@ struct MotionOptions {
 void add_motion_options(CLI::App* cmd, MotionOptions* options);
 // Fills options->spec.joints from options->joints.
 void finish_motion_options(MotionOptions* options);
+
+// The options `twin train`, `twin evaluate` and the commands that host a learned
+// Limiter share: where the recordings and the models are, and how to train.
+struct LearningOptions {
+  std::string data;                   // empty = the default grid, recorded on first use
+  std::string model = "data/models";
+  std::string joints = "A1,A2,A3,A4,A5,A6,E1";
+  std::string models = "linear,rf,xgb,xgb_conservative";
+  limiter::TrainingOptions training;
+  bool no_transform = false;
+
+  // The recordings folder (recording the default grid where files are missing).
+  std::string data_dir() const;
+  limiter::DatasetOptions dataset_options() const;
+  // The saved model if it was trained on this dataset with these options, else null.
+  std::unique_ptr<limiter::BoundsPredictor> fresh_model(limiter::ModelKind kind, const limiter::Dataset& dataset) const;
+  std::unique_ptr<limiter::BoundsPredictor> train_and_save(limiter::ModelKind kind, const limiter::Dataset& dataset,
+                                                           double* seconds) const;
+};
+void add_learning_options(CLI::App* cmd, LearningOptions* options);
 
 }  // namespace twin::app

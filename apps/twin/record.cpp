@@ -146,6 +146,45 @@ void progress_bar(size_t done, size_t total, double seconds) {
 
 }  // namespace
 
+GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs_wanted) {
+  if (jobs_wanted < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(jobs_wanted));
+  const models::RobotDescription robot = models::load_default_robot();
+  const std::vector<GridJob> jobs = grid_jobs(dir, joints, seed);
+  std::atomic<size_t> next{0}, done{0}, recorded{0};
+  std::mutex report;
+  std::string first_error;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto worker = [&] {
+    for (size_t k; (k = next++) < jobs.size();) {
+      const GridJob& job = jobs[k];
+      // Resumable: a file exists only once complete (written then renamed).
+      if (!fs::exists(job.file)) {
+        try {
+          sim::ExperimentSpec spec;
+          spec.joints = {job.joint};
+          spec.pose = job.pose;
+          spec.payload_kg = job.payload;
+          spec.seed = job.seed;
+          record_one(robot, spec, job.file);
+          ++recorded;
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(report);
+          if (first_error.empty()) first_error = job.file + ": " + e.what();
+        }
+      }
+      std::lock_guard<std::mutex> lock(report);
+      progress_bar(++done, jobs.size(), elapsed());
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < jobs_wanted; ++t) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  std::fprintf(stderr, "\n");
+  if (!first_error.empty()) throw std::runtime_error(first_error);
+  return {jobs.size(), recorded.load(), elapsed()};
+}
+
 void register_record(CLI::App& app) {
   auto* cmd = app.add_subcommand("record", "run one PTP start -> target -> start and write its recording (CSV)");
   auto* o = new MotionOptions;  // lives as long as the app
@@ -182,48 +221,14 @@ void register_record_grid(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("record-grid", [&] {
-      if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(o->jobs));
-      const models::RobotDescription robot = models::load_default_robot();
-      const std::vector<GridJob> jobs = grid_jobs(o->out, parse_joints(o->joints), o->seed);
-      std::atomic<size_t> next{0}, done{0}, recorded{0};
-      std::mutex report;
-      std::string first_error;
-      const auto t0 = std::chrono::steady_clock::now();
-      auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-      auto worker = [&] {
-        for (size_t k; (k = next++) < jobs.size();) {
-          const GridJob& job = jobs[k];
-          // Resumable: a file exists only once complete (written then renamed).
-          if (!fs::exists(job.file)) {
-            try {
-              sim::ExperimentSpec spec;
-              spec.joints = {job.joint};
-              spec.pose = job.pose;
-              spec.payload_kg = job.payload;
-              spec.seed = job.seed;
-              record_one(robot, spec, job.file);
-              ++recorded;
-            } catch (const std::exception& e) {
-              std::lock_guard<std::mutex> lock(report);
-              if (first_error.empty()) first_error = job.file + ": " + e.what();
-            }
-          }
-          std::lock_guard<std::mutex> lock(report);
-          progress_bar(++done, jobs.size(), elapsed());
-        }
-      };
-      std::vector<std::thread> threads;
-      for (int t = 0; t < o->jobs; ++t) threads.emplace_back(worker);
-      for (auto& t : threads) t.join();
-      std::fprintf(stderr, "\n");
-      if (!first_error.empty()) throw std::runtime_error(first_error);
-      const nlohmann::json summary = {{"dir", o->out}, {"experiments", jobs.size()}, {"recorded", recorded.load()},
-                                      {"skipped_existing", jobs.size() - recorded.load()}, {"wall_s", elapsed()},
+      const GridSummary g = record_grid(o->out, parse_joints(o->joints), o->seed, o->jobs);
+      const nlohmann::json summary = {{"dir", o->out}, {"experiments", g.experiments}, {"recorded", g.recorded},
+                                      {"skipped_existing", g.experiments - g.recorded}, {"wall_s", g.wall_s},
                                       {"jobs", o->jobs}};
       if (o->json) std::cout << summary.dump() << std::endl;
       else
-        std::printf("record-grid: %zu experiments in %s (%zu recorded, %zu already there), %.1f s\n", jobs.size(),
-                    o->out.c_str(), recorded.load(), jobs.size() - recorded.load(), elapsed());
+        std::printf("record-grid: %zu experiments in %s (%zu recorded, %zu already there), %.1f s\n", g.experiments,
+                    o->out.c_str(), g.recorded, g.experiments - g.recorded, g.wall_s);
     });
   });
 }

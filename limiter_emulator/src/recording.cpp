@@ -1,6 +1,9 @@
 #include "twin/limiter/recording.hpp"
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -99,6 +102,8 @@ Recording read_recording(const std::string& path) {
   std::string line;
   int n = 0;
   bool header_done = false;
+  // Metadata a dataset cannot do without; the rest has defaults.
+  std::vector<std::string> missing = {"joints", "payload_kg", "start", "target", "dt_s"};
   while (std::getline(in, line)) {
     ++n;
     if (n == 1) {
@@ -110,6 +115,7 @@ Recording read_recording(const std::string& path) {
       if (colon == std::string::npos) fail(path, n, "expected \"# key: value\"");
       const std::string key = line.substr(2, colon - 2), value = line.substr(colon + 2);
       double v3[3];
+      missing.erase(std::remove(missing.begin(), missing.end(), key), missing.end());
       if (key == "joints") m.joints = value;
       else if (key == "pose") m.pose = value;
       else if (key == "payload_kg") parse_numbers(path, n, key, value, &m.payload_kg, 1);
@@ -120,7 +126,11 @@ Recording read_recording(const std::string& path) {
       else if (key == "speed_percent") parse_numbers(path, n, key, value, &m.speed_percent, 1);
       else if (key == "start") parse_numbers(path, n, key, value, m.start_kuka.data(), models::kAxes);
       else if (key == "target") parse_numbers(path, n, key, value, m.target_kuka.data(), models::kAxes);
-      else if (key == "seed") m.seed = std::stoull(value);
+      else if (key == "seed") {
+        char* end = nullptr;
+        m.seed = std::strtoull(value.c_str(), &end, 10);
+        if (value.empty() || *end != '\0') fail(path, n, "seed: expected an unsigned integer");
+      }
       else if (key == "model_hash") m.model_hash = value;
       else if (key == "limiter") m.limiter = value;
       else if (key == "dt_s") parse_numbers(path, n, key, value, &m.dt_s, 1);
@@ -129,6 +139,8 @@ Recording read_recording(const std::string& path) {
     }
     if (!header_done) {
       if (line != kColumns) fail(path, n, std::string("expected the column line \"") + kColumns + "\"");
+      if (!missing.empty()) fail(path, n, "missing metadata \"# " + missing.front() + ": ...\" before the column line");
+      if (!(m.dt_s > 0)) fail(path, n, "dt_s: expected a positive sample time");
       header_done = true;
       continue;
     }
@@ -138,7 +150,17 @@ Recording read_recording(const std::string& path) {
     if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &q[0], &q[1], &q[2], &q[3], &q[4],
                     &q[5], &q[6]) != 8)
       fail(path, n, "expected 8 comma-separated numbers");
-    if (!r.time_s.empty() && !(t > r.time_s.back())) fail(path, n, "time must increase");
+    if (!std::isfinite(t)) fail(path, n, "time is not a finite number");
+    for (int i = 0; i < models::kAxes; ++i)
+      if (!std::isfinite(q[i])) fail(path, n, std::string(models::axis_name(i)) + " is not a finite number");
+    if (!r.time_s.empty()) {
+      const double step = t - r.time_s.back();
+      // Times are written to the ms: a step off by more than that is a lost sample.
+      if (std::abs(step - m.dt_s) > 0.5e-3 + 1e-9)
+        fail(path, n, "time step " + std::to_string(step) + " s, expected dt_s " + std::to_string(m.dt_s) +
+                          " s (a gap, or the wrong sample time)");
+    }
+    r.line.push_back(n);
     r.time_s.push_back(t);
     r.position_kuka.push_back(q);
   }

@@ -37,12 +37,15 @@ struct Recording {
   RecordingMeta meta;
   std::vector<double> time_s;
   std::vector<models::JointVector> position_kuka;  // deg / mm
+  std::vector<int> line;  // file line of each sample (read_recording), for error messages
 };
 
 // Writes through a temporary file renamed into place; throws std::runtime_error
 // naming the file on failure.
 void write_recording(const std::string& path, const Recording& recording);
-// Throws std::runtime_error("<file>:<line>: <what>") on malformed input.
+// Throws std::runtime_error("<file>:<line>: <what>") on malformed input: a missing
+// header line (joints, payload_kg, start, target, dt_s), a value that is not a
+// finite number, or a time step other than dt_s (a gap or the wrong sample time).
 Recording read_recording(const std::string& path);
 
 // Writes `text` to `path` atomically (temporary file in the same folder, then

@@ -1,0 +1,87 @@
+// Training the bounds predictors of bounds_predictor.hpp on a dataset.
+//
+// Linear: Eigen least squares (minimum norm, so constant features such as a CoM
+// that never changes get no weight). The tree ensembles go through XGBoost's C
+// API: random forest = one round of `rf_trees` parallel trees on row subsamples;
+// XGBoost = boosted trees with squared error; conservative XGBoost = the same
+// trees boosted on the gradient and hessian of eq. 3-3 (ConservativeLoss) passed
+// in through XGBoosterBoostOneIter. Targets are divided by their largest |value|
+// in the training rows first, so alpha and gamma do not depend on the units.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/dataset.hpp"
+
+namespace twin::limiter {
+
+// Thesis eq. 3-3 on one scaled target z and its prediction zhat:
+//   Phi(zhat, z) = (z - zhat)^2 + alpha * exp(gamma * (zhat^2 - z^2)).
+// With E = exp(gamma * (zhat^2 - z^2)), dE/dzhat = 2 gamma zhat E, so
+//   dPhi/dzhat   = -2 (z - zhat) + 2 alpha gamma zhat E
+//   d2Phi/dzhat2 = 2 + alpha E (2 gamma + 4 gamma^2 zhat^2)
+// The hessian is > 0 for alpha, gamma >= 0, which boosting's Newton step needs.
+// alpha = 0 is the plain squared error (up to the factor 2 XGBoost leaves out).
+struct ConservativeLoss {
+  double alpha = 0;
+  double gamma = 0;
+  double value(double zhat, double z) const;
+  void derivatives(double zhat, double z, double* gradient, double* hessian) const;
+};
+
+struct TrainingOptions {
+  // Random forest (thesis: 70 trees, depth 25).
+  int rf_trees = 70;
+  int rf_depth = 25;
+  double rf_subsample = 0.632;  // the share of distinct rows in a bootstrap sample
+  double rf_colsample = 0.8;
+  // Boosted trees.
+  int xgb_rounds = 400;
+  int xgb_depth = 10;
+  double xgb_eta = 0.1;
+  // Conservative objective, eq. 3-3.
+  // Default: the thesis's pair that stayed feasible in closed loop (figure 5-6).
+  double alpha = 0.1;
+  double gamma = 0.4;
+  int threads = 0;  // 0 = all cores
+  std::uint64_t seed = 1;
+  bool IsValid(std::string* why) const;
+  std::string describe(ModelKind kind) const;  // the parameters that matter for `kind`
+};
+
+// What training saw, for reports and tests.
+struct TrainingReport {
+  double seconds = 0;
+  // XGBoost's own prediction (its margin, scaled units) of each training row: what
+  // our flat evaluator must reproduce. Filled for tree ensembles only.
+  std::array<std::vector<float>, kQuantities> library_margin;
+};
+
+// Trains one model on `rows` of `dataset`. Throws std::invalid_argument on bad
+// options or no rows, std::runtime_error with XGBoost's message if it fails.
+std::unique_ptr<BoundsPredictor> train_predictor(ModelKind kind, const Dataset& dataset,
+                                                 const std::vector<size_t>& rows, const TrainingOptions& options,
+                                                 TrainingReport* report = nullptr);
+
+// Prediction errors on some rows, in bound units (transform undone): thesis tables
+// 3-3..3-5. Percentages are of the largest |value| of that quantity in the rows.
+struct QuantityErrors {
+  double max_err = 0, max_err_pct = 0, mae = 0, mae_pct = 0;
+  double largest = 0;             // the percentages' reference
+  double conservative_share = 0;  // share of rows with zhat^2 <= z^2
+};
+struct SplitErrors {
+  std::array<QuantityErrors, kQuantities> quantity;
+  size_t rows = 0;
+};
+SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& dataset, const std::vector<size_t>& rows);
+
+// k-fold cross-validation on the train split (Dataset::fold): the mean of each
+// fold's validation errors.
+SplitErrors cross_validate(ModelKind kind, const Dataset& dataset, int folds, const TrainingOptions& options);
+
+}  // namespace twin::limiter

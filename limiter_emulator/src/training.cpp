@@ -1,0 +1,326 @@
+#include "twin/limiter/training.hpp"
+
+#include <xgboost/c_api.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace twin::limiter {
+namespace {
+
+using nlohmann::json;
+
+void check(int status, const char* what) {
+  if (status != 0) throw std::runtime_error(std::string("XGBoost ") + what + ": " + XGBGetLastError());
+}
+
+// Owns the C API's handles.
+struct Matrix {
+  DMatrixHandle handle = nullptr;
+  ~Matrix() {
+    if (handle) XGDMatrixFree(handle);
+  }
+};
+struct Booster {
+  BoosterHandle handle = nullptr;
+  ~Booster() {
+    if (handle) XGBoosterFree(handle);
+  }
+};
+
+std::array<double, kQuantities> target_scales(const Dataset& d, const std::vector<size_t>& rows) {
+  std::array<double, kQuantities> scale{};
+  for (size_t r : rows)
+    for (int q = 0; q < kQuantities; ++q) scale[q] = std::max(scale[q], std::abs(d.y[r][q]));
+  for (double& s : scale) s = s > 1e-12 ? s : 1.0;
+  return scale;
+}
+
+ModelInfo base_info(ModelKind kind, const Dataset& d, const std::vector<size_t>& rows, const TrainingOptions& o) {
+  ModelInfo info;
+  info.kind = kind;
+  info.axis = d.axis;
+  info.features = d.feature_names;
+  info.payload_transform = d.options.payload_transform;
+  info.target_scale = target_scales(d, rows);
+  if (kind == ModelKind::kXgbConservative) {
+    info.alpha = o.alpha;
+    info.gamma = o.gamma;
+  }
+  info.dataset_hash = d.hash;
+  info.training = o.describe(kind);
+  return info;
+}
+
+LinearParameters fit_linear(const Dataset& d, const std::vector<size_t>& rows) {
+  const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
+  LinearParameters p;
+  for (int f = 0; f < kFeatures; ++f) {
+    double sum = 0, sum2 = 0;
+    for (size_t r : rows) sum += d.x[r][f];
+    const double mean = sum / n;
+    for (size_t r : rows) sum2 += (d.x[r][f] - mean) * (d.x[r][f] - mean);
+    const double sd = std::sqrt(sum2 / n);
+    p.mean[f] = mean;
+    p.scale[f] = sd > 1e-12 * std::max(1.0, std::abs(mean)) ? sd : 1.0;
+  }
+  Eigen::MatrixXd a(n, kFeatures + 1);
+  Eigen::MatrixXd b(n, kQuantities);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const size_t r = rows[i];
+    for (int f = 0; f < kFeatures; ++f) a(i, f) = (d.x[r][f] - p.mean[f]) / p.scale[f];
+    a(i, kFeatures) = 1.0;
+    for (int q = 0; q < kQuantities; ++q) b(i, q) = d.y[r][q];
+  }
+  // Minimum-norm least squares: a constant feature (all zeros once centred) gets 0.
+  const Eigen::MatrixXd solution = a.completeOrthogonalDecomposition().solve(b);
+  for (int q = 0; q < kQuantities; ++q) {
+    for (int f = 0; f < kFeatures; ++f) p.coef[q][f] = solution(f, q);
+    p.intercept[q] = solution(kFeatures, q);
+  }
+  return p;
+}
+
+void set(BoosterHandle b, const char* key, const std::string& value) {
+  check(XGBoosterSetParam(b, key, value.c_str()), key);
+}
+
+std::string number(double x) {
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+
+// Our flat copy of the booster's trees, from its JSON model.
+TreeEnsemble flatten(BoosterHandle b) {
+  bst_ulong length = 0;
+  const char* buffer = nullptr;
+  check(XGBoosterSaveModelToBuffer(b, "{\"format\": \"json\"}", &length, &buffer), "save model");
+  const json model = json::parse(buffer, buffer + length);
+  const json& learner = model.at("learner");
+  TreeEnsemble t;
+  t.base_score = std::stof(learner.at("learner_model_param").at("base_score").get<std::string>());
+  for (const json& tree : learner.at("gradient_booster").at("model").at("trees")) {
+    const auto left = tree.at("left_children").get<std::vector<int>>();
+    const auto right = tree.at("right_children").get<std::vector<int>>();
+    const auto index = tree.at("split_indices").get<std::vector<int>>();
+    const auto condition = tree.at("split_conditions").get<std::vector<float>>();
+    const json& default_left = tree.at("default_left");  // 0/1 or false/true, by version
+    const int offset = static_cast<int>(t.feature.size());
+    t.root.push_back(offset);
+    for (size_t k = 0; k < left.size(); ++k) {
+      const bool leaf = left[k] < 0;
+      t.feature.push_back(leaf ? -1 : index[k]);
+      t.left.push_back(leaf ? -1 : left[k] + offset);
+      t.right.push_back(leaf ? -1 : right[k] + offset);
+      t.threshold_or_value.push_back(condition[k]);  // a leaf's value sits in split_conditions
+      const json& dl = default_left.at(k);
+      t.default_left.push_back((dl.is_boolean() ? dl.get<bool>() : dl.get<int>() != 0) ? 1 : 0);
+    }
+  }
+  return t;
+}
+
+std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, const std::vector<size_t>& rows,
+                                             const TrainingOptions& o, TrainingReport* report) {
+  XGBSetGlobalConfig("{\"verbosity\": 0}");
+  const size_t n = rows.size();
+  std::vector<float> x(n * kFeatures);
+  for (size_t i = 0; i < n; ++i)
+    for (int f = 0; f < kFeatures; ++f) x[i * kFeatures + f] = static_cast<float>(d.x[rows[i]][f]);
+  Matrix m;
+  check(XGDMatrixCreateFromMat(x.data(), n, kFeatures, NAN, &m.handle), "matrix");
+  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const ConservativeLoss loss{info.alpha, info.gamma};
+  std::array<TreeEnsemble, kQuantities> forests;
+  std::vector<float> label(n), grad(n), hess(n);
+  std::vector<double> current(n), target(n);
+  // Trees learn, in scaled units, what the linear base leaves (bounds_predictor.hpp).
+  const LinearParameters base = fit_linear(d, rows);
+  std::vector<std::array<double, kQuantities>> base_prediction(n);
+  for (size_t i = 0; i < n; ++i) predict_linear(base, d.x[rows[i]], &base_prediction[i]);
+  for (int q = 0; q < kQuantities; ++q) {
+    const double scale = info.target_scale[q];
+    for (size_t i = 0; i < n; ++i) {
+      current[i] = base_prediction[i][q] / scale;
+      target[i] = d.y[rows[i]][q] / scale;
+      label[i] = static_cast<float>(target[i] - current[i]);
+    }
+    check(XGDMatrixSetFloatInfo(m.handle, "label", label.data(), n), "labels");
+    Booster b;
+    check(XGBoosterCreate(&m.handle, 1, &b.handle), "booster");
+    set(b.handle, "tree_method", "hist");
+    set(b.handle, "objective", "reg:squarederror");
+    set(b.handle, "base_score", "0");
+    set(b.handle, "nthread", std::to_string(threads));
+    set(b.handle, "seed", std::to_string(o.seed));
+    set(b.handle, "verbosity", "0");
+    int rounds = o.xgb_rounds;
+    if (info.kind == ModelKind::kRandomForest) {
+      rounds = 1;
+      set(b.handle, "num_parallel_tree", std::to_string(o.rf_trees));
+      set(b.handle, "max_depth", std::to_string(o.rf_depth));
+      set(b.handle, "subsample", number(o.rf_subsample));
+      set(b.handle, "colsample_bynode", number(o.rf_colsample));
+      set(b.handle, "eta", "1");
+      set(b.handle, "lambda", "0");
+    } else {
+      set(b.handle, "max_depth", std::to_string(o.xgb_depth));
+      set(b.handle, "eta", number(o.xgb_eta));
+    }
+    for (int round = 0; round < rounds; ++round) {
+      if (info.kind != ModelKind::kXgbConservative) {
+        check(XGBoosterUpdateOneIter(b.handle, round, m.handle), "update");
+        continue;
+      }
+      bst_ulong length = 0;
+      const float* margin = nullptr;
+      check(XGBoosterPredict(b.handle, m.handle, 1, 0, 1, &length, &margin), "predict");
+      for (size_t i = 0; i < n; ++i) {
+        double g, h;
+        loss.derivatives(current[i] + margin[i], target[i], &g, &h);
+        // XGBoost's squared error uses (pred - label) and 1: half of Phi's, so the
+        // same eta means the same step for alpha = 0.
+        grad[i] = static_cast<float>(0.5 * g);
+        hess[i] = static_cast<float>(0.5 * h);
+      }
+      check(XGBoosterBoostOneIter(b.handle, m.handle, grad.data(), hess.data(), n), "boost");
+    }
+    forests[q] = flatten(b.handle);
+    if (report) {
+      bst_ulong length = 0;
+      const float* margin = nullptr;
+      check(XGBoosterPredict(b.handle, m.handle, 1, 0, 0, &length, &margin), "predict");
+      report->library_margin[q].assign(margin, margin + length);
+    }
+  }
+  return make_forest_predictor(std::move(info), base, std::move(forests));
+}
+
+}  // namespace
+
+double ConservativeLoss::value(double zhat, double z) const {
+  return (z - zhat) * (z - zhat) + alpha * std::exp(gamma * (zhat * zhat - z * z));
+}
+
+void ConservativeLoss::derivatives(double zhat, double z, double* gradient, double* hessian) const {
+  const double e = alpha * std::exp(gamma * (zhat * zhat - z * z));
+  *gradient = -2.0 * (z - zhat) + 2.0 * gamma * zhat * e;
+  *hessian = 2.0 + e * (2.0 * gamma + 4.0 * gamma * gamma * zhat * zhat);
+}
+
+bool TrainingOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& what) {
+    if (why) *why = what;
+    return false;
+  };
+  if (rf_trees < 1) return fail("rf_trees: expected >= 1, got " + std::to_string(rf_trees));
+  if (rf_depth < 1) return fail("rf_depth: expected >= 1, got " + std::to_string(rf_depth));
+  if (!(rf_subsample > 0 && rf_subsample <= 1)) return fail("rf_subsample: expected 0 < share <= 1");
+  if (!(rf_colsample > 0 && rf_colsample <= 1)) return fail("rf_colsample: expected 0 < share <= 1");
+  if (xgb_rounds < 1) return fail("xgb_rounds: expected >= 1, got " + std::to_string(xgb_rounds));
+  if (xgb_depth < 1) return fail("xgb_depth: expected >= 1, got " + std::to_string(xgb_depth));
+  if (!(xgb_eta > 0 && xgb_eta <= 1)) return fail("xgb_eta: expected 0 < eta <= 1");
+  if (!(alpha >= 0 && std::isfinite(alpha))) return fail("alpha: expected >= 0, got " + number(alpha));
+  if (!(gamma >= 0 && gamma <= 50)) return fail("gamma: expected 0..50, got " + number(gamma));
+  if (threads < 0) return fail("threads: expected >= 0 (0 = all cores)");
+  return true;
+}
+
+std::string TrainingOptions::describe(ModelKind kind) const {
+  std::ostringstream s;
+  switch (kind) {
+    case ModelKind::kLinear: s << "least squares, minimum norm"; break;
+    case ModelKind::kRandomForest:
+      s << "trees " << rf_trees << " depth " << rf_depth << " subsample " << rf_subsample << " colsample "
+        << rf_colsample << " seed " << seed;
+      break;
+    case ModelKind::kXgb:
+    case ModelKind::kXgbConservative:
+      s << "rounds " << xgb_rounds << " depth " << xgb_depth << " eta " << xgb_eta << " seed " << seed;
+      if (kind == ModelKind::kXgbConservative) s << " alpha " << alpha << " gamma " << gamma;
+      break;
+  }
+  return s.str();
+}
+
+std::unique_ptr<BoundsPredictor> train_predictor(ModelKind kind, const Dataset& dataset,
+                                                 const std::vector<size_t>& rows, const TrainingOptions& options,
+                                                 TrainingReport* report) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("training options: " + why);
+  if (rows.empty()) throw std::invalid_argument("training: no rows");
+  for (size_t r : rows)
+    if (r >= dataset.x.size())
+      throw std::invalid_argument("training: row " + std::to_string(r) + " outside the dataset of " +
+                                  std::to_string(dataset.x.size()));
+  const auto t0 = std::chrono::steady_clock::now();
+  ModelInfo info = base_info(kind, dataset, rows, options);
+  std::unique_ptr<BoundsPredictor> model =
+      kind == ModelKind::kLinear ? make_linear_predictor(std::move(info), fit_linear(dataset, rows))
+                                 : train_trees(std::move(info), dataset, rows, options, report);
+  if (report) report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return model;
+}
+
+SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& d, const std::vector<size_t>& rows) {
+  SplitErrors out;
+  out.rows = rows.size();
+  std::array<size_t, kQuantities> conservative{};
+  for (size_t r : rows) {
+    Bounds b;
+    if (model.predict(d.x[r], &b) != Status::kOk)
+      throw std::runtime_error("evaluate: row " + std::to_string(r) + " of " + d.motions.front().file +
+                               "'s dataset has a non-finite feature");
+    for (int q = 0; q < kQuantities; ++q) {
+      QuantityErrors& e = out.quantity[q];
+      const double truth = d.y[r][q] / d.n_pw[r];
+      const double err = std::abs(b.value[q] - truth);
+      e.max_err = std::max(e.max_err, err);
+      e.mae += err;
+      e.largest = std::max(e.largest, std::abs(truth));
+      if (b.value[q] * b.value[q] <= truth * truth) ++conservative[q];
+    }
+  }
+  for (int q = 0; q < kQuantities; ++q) {
+    QuantityErrors& e = out.quantity[q];
+    if (rows.empty()) break;
+    e.mae /= rows.size();
+    const double ref = e.largest > 0 ? e.largest : 1.0;
+    e.max_err_pct = 100 * e.max_err / ref;
+    e.mae_pct = 100 * e.mae / ref;
+    e.conservative_share = static_cast<double>(conservative[q]) / rows.size();
+  }
+  return out;
+}
+
+SplitErrors cross_validate(ModelKind kind, const Dataset& d, int folds, const TrainingOptions& options) {
+  SplitErrors mean;
+  std::vector<size_t> train, validate;
+  for (int f = 0; f < folds; ++f) {
+    d.fold(f, folds, &train, &validate);
+    if (train.empty() || validate.empty())
+      throw std::invalid_argument("cross-validation: " + std::to_string(folds) + " folds leave one empty");
+    const SplitErrors e = evaluate_predictor(*train_predictor(kind, d, train, options), d, validate);
+    mean.rows += e.rows;
+    for (int q = 0; q < kQuantities; ++q) {
+      QuantityErrors& m = mean.quantity[q];
+      const QuantityErrors& x = e.quantity[q];
+      m.max_err = std::max(m.max_err, x.max_err);
+      m.max_err_pct = std::max(m.max_err_pct, x.max_err_pct);
+      m.mae += x.mae / folds;
+      m.mae_pct += x.mae_pct / folds;
+      m.largest = std::max(m.largest, x.largest);
+      m.conservative_share += x.conservative_share / folds;
+    }
+  }
+  return mean;
+}
+
+}  // namespace twin::limiter
