@@ -9,7 +9,9 @@ add_library(twin_limiter
   src/recording.cpp
   src/dataset.cpp
   src/bounds_predictor.cpp
-  src/training.cpp)
+  src/training.cpp
+  src/envelope.cpp
+  src/learned_limiter.cpp)
 target_include_directories(twin_limiter PUBLIC include)
 target_include_directories(twin_limiter SYSTEM PRIVATE ${XGBOOST_INCLUDE_DIR})
 target_link_libraries(twin_limiter PUBLIC twin_models PRIVATE nlohmann_json::nlohmann_json ${XGBOOST_LIBRARY})

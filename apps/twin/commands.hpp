@@ -10,6 +10,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/derivation.hpp"
+#include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
 #include "twin/sim/experiment.hpp"
 
@@ -83,6 +84,8 @@ struct LearningOptions {
   std::unique_ptr<limiter::BoundsPredictor> fresh_model(limiter::ModelKind kind, const limiter::Dataset& dataset) const;
   std::unique_ptr<limiter::BoundsPredictor> train_and_save(limiter::ModelKind kind, const limiter::Dataset& dataset,
                                                            double* seconds) const;
+  // The envelope (hosting a learned Limiter): trains and saves it, returns its path.
+  std::string save_envelope(const limiter::Dataset& dataset) const;
 };
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
 

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
 
 namespace twin::app {
@@ -70,12 +71,25 @@ std::unique_ptr<limiter::BoundsPredictor> LearningOptions::fresh_model(limiter::
                                                                       const limiter::Dataset& dataset) const {
   const std::string path = limiter::model_path(model, kind, dataset.axis);
   if (!fs::exists(path)) return nullptr;
-  auto loaded = limiter::load_predictor(path, dataset.axis);
+  std::unique_ptr<limiter::BoundsPredictor> loaded;
+  try {
+    loaded = limiter::load_predictor(path, dataset.axis);
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "twin: retraining, the cached model is not usable: %s\n", e.what());
+    return nullptr;
+  }
   const limiter::ModelInfo& i = loaded->info();
   if (i.dataset_hash != dataset.hash || i.training != training.describe(kind) ||
       i.payload_transform != dataset.options.payload_transform)
     return nullptr;
   return loaded;
+}
+
+std::string LearningOptions::save_envelope(const limiter::Dataset& dataset) const {
+  const std::string path = limiter::envelope_path(model, dataset.axis);
+  fs::create_directories(fs::path(path).parent_path());
+  limiter::EnvelopeModel::train(dataset).save(path);
+  return path;
 }
 
 std::unique_ptr<limiter::BoundsPredictor> LearningOptions::train_and_save(limiter::ModelKind kind,
@@ -128,12 +142,51 @@ void write_predictions(const std::string& dir, const limiter::BoundsPredictor& m
     for (size_t r = m.begin; r < m.end; ++r) {
       limiter::Bounds b;
       model.predict(d.x[r], &b);
-      const double n = d.n_pw[r];
+      const double n = d.factor[r];
       std::snprintf(buf, sizeof buf, "%zu,%.6f,%.6f,%.6f,%.5f,%.5f,%.4f,%.4f\n", r - m.begin, d.x[r][3], d.y[r][0] / n,
                     b.value[0], d.y[r][1] / n, b.value[1], d.y[r][2] / n, b.value[2]);
       text += buf;
     }
     limiter::write_file_atomically(path, text);
+  }
+}
+
+// Per peak: max error, MAE (KUKA units) and both as % of the split's largest peak.
+nlohmann::json envelope_errors(const limiter::EnvelopeModel& model, const limiter::Dataset& d,
+                               const limiter::EnvelopeData& data, bool test) {
+  nlohmann::json out;
+  for (int t = 0; t < limiter::kEnvelopeTargets; ++t) {
+    double max_err = 0, sum = 0, largest = 0;
+    size_t n = 0;
+    for (size_t m = 0; m < d.motions.size(); ++m) {
+      // A motion that never dwells at a peak did not reach that limit: no truth.
+      if (data.test[m] != test || !data.plateau[m][t]) continue;
+      limiter::Envelope e;
+      if (model.predict(d.motions[m].context, &e) != limiter::Status::kOk) e.peak[t] = 0;
+      const double err = std::abs(e.peak[t] - data.peaks[m][t]);
+      max_err = std::max(max_err, err);
+      sum += err;
+      largest = std::max(largest, data.peaks[m][t]);
+      ++n;
+    }
+    const double ref = largest > 0 ? largest : 1;
+    out[limiter::envelope_target_name(t)] = {{"max_err", max_err}, {"max_err_pct", 100 * max_err / ref},
+                                             {"mae", n ? sum / n : 0}, {"mae_pct", n ? 100 * sum / n / ref : 0},
+                                             {"motions", n}};
+  }
+  return out;
+}
+
+void print_envelope(int axis, const nlohmann::json& e) {
+  std::printf("\nenvelope, %s (limits per motion, scored on the motions that dwell at them)\n",
+              models::axis_name(axis));
+  for (int t = 0; t < limiter::kEnvelopeTargets; ++t) {
+    const char* name = limiter::envelope_target_name(t);
+    const auto& a = e["train"][name];
+    const auto& b = e["test"][name];
+    std::printf("  %-8s train max %7.3f%% MAE %7.3f%% (%2d) | test max %7.3f%% MAE %7.3f%% (%2d)\n", name,
+                a["max_err_pct"].get<double>(), a["mae_pct"].get<double>(), a["motions"].get<int>(),
+                b["max_err_pct"].get<double>(), b["mae_pct"].get<double>(), b["motions"].get<int>());
   }
 }
 
@@ -246,6 +299,9 @@ void register_learning(CLI::App& app) {
             }
             axis_out[limiter::to_string(kind)] = m;
           }
+          const std::string envelope = o->save_envelope(d);
+          axis_out["envelope"] = {{"file", envelope}};
+          if (!*json) std::printf("train: envelope %s -> %s\n", models::axis_name(axis), envelope.c_str());
           out["axes"][models::axis_name(axis)] = axis_out;
         }
         if (*json) std::cout << out.dump() << std::endl;
@@ -281,6 +337,12 @@ void register_learning(CLI::App& app) {
             if (!*json) print_table(limiter::to_string(kind), axis, train, test);
             if (!predictions->empty()) write_predictions(*predictions, *model, d);
           }
+          // Trained in milliseconds: always anew, so it never lags behind the code.
+          const limiter::EnvelopeModel envelope = limiter::EnvelopeModel::load(o->save_envelope(d), axis);
+          nlohmann::json& e = out["envelope"][models::axis_name(axis)];
+          const limiter::EnvelopeData data = limiter::envelope_data(d);
+          for (bool test : {false, true}) e[test ? "test" : "train"] = envelope_errors(envelope, d, data, test);
+          if (!*json) print_envelope(axis, e);
         }
         if (*json) std::cout << out.dump() << std::endl;
         else

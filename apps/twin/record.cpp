@@ -66,6 +66,9 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o) {
       ->delimiter(',');
   cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent")->capture_default_str();
   cmd->add_option("--seed", o->spec.seed, "seed of the measurement noise")->capture_default_str();
+  cmd->add_option("--limiter", o->spec.limiter,
+                  "the controller's Limiter: reference (physics) or learned:DIR (a model folder of twin train)")
+      ->capture_default_str();
 }
 
 void finish_motion_options(MotionOptions* o) { o->spec.joints = parse_joints(o->joints); }

@@ -149,7 +149,7 @@ Status BoundsPredictor::predict(const FeatureVector& x, Bounds* out) const {
   std::array<double, kQuantities> z;
   const Status status = predict_transformed(x, &z);
   if (status != Status::kOk) return status;
-  const double n = info_.payload_transform ? normalized_payload(x[0]) : 1.0;
+  const double n = target_factor(x[0], x[2], info_.payload_transform);
   for (int q = 0; q < kQuantities; ++q) out->value[q] = z[q] / n;
   return Status::kOk;
 }

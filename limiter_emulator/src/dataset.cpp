@@ -69,10 +69,14 @@ std::vector<std::string> feature_names(int axis) {
 
 double normalized_payload(double payload_kg) { return -0.9 * payload_kg / kRatedPayloadKg + 1.0; }
 
+double target_factor(double payload_kg, double distance, bool payload_transform) {
+  return (distance < 0 ? -1.0 : 1.0) * (payload_transform ? normalized_payload(payload_kg) : 1.0);
+}
+
 void make_features(const MotionContext& c, bool payload_transform, const AxisState& state, FeatureVector* out) {
   const double q = state.q, v = state.v;
   FeatureVector& x = *out;
-  const double n = payload_transform ? normalized_payload(c.payload_kg) : 1.0;
+  const double n = target_factor(c.payload_kg, c.distance, payload_transform);
   x[0] = c.payload_kg;
   x[1] = c.start;
   x[2] = c.distance;
@@ -86,7 +90,7 @@ void make_features(const MotionContext& c, bool payload_transform, const AxisSta
   for (int i = 0; i < 3; ++i) x[f++] = c.tool_inertia[i];
   for (int i = 0; i < 3; ++i) x[f++] = c.tool_com[i];
   const double to_go = c.distance - (q - c.start);
-  x[f++] = to_go;
+  x[f++] = c.distance < 0 ? -to_go : to_go;
   // Capped where the target is (nearly) reached: the value only has to rank states.
   x[f++] = std::min(v * v / (2 * std::abs(to_go) + 1e-9), 1e5);
   x[f++] = state.j_previous * n;
@@ -135,7 +139,6 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
   const size_t n = p.v.size();
   const bool is_test = std::find(o.test_payloads.begin(), o.test_payloads.end(), r.meta.payload_kg) !=
                        o.test_payloads.end();
-  const double n_pw = o.payload_transform ? normalized_payload(r.meta.payload_kg) : 1.0;
   size_t k = 0;
   while (k < n) {
     if (std::abs(p.v[k]) <= moving_v) {
@@ -164,13 +167,14 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
     c.tool_com = r.meta.tool_com_m;
     if (std::abs(c.distance) < 1e-3) continue;  // a wobble, not a motion
     motion.begin = d->x.size();
+    const double factor = target_factor(c.payload_kg, c.distance, o.payload_transform);
     for (size_t s = first; s < last; ++s) {
       FeatureVector x;
       const AxisState state{r.position_kuka[s][axis], p.v[s], p.a[s], p.j[s], s > 0 ? p.j[s - 1] : p.j[s]};
       make_features(c, o.payload_transform, state, &x);
       d->x.push_back(x);
-      d->y.push_back({p.v[s + 1] * n_pw, p.a[s + 1] * n_pw, p.j[s + 1] * n_pw});
-      d->n_pw.push_back(n_pw);
+      d->y.push_back({p.v[s + 1] * factor, p.a[s + 1] * factor, p.j[s + 1] * factor});
+      d->factor.push_back(factor);
     }
     motion.end = d->x.size();
     d->motions.push_back(motion);

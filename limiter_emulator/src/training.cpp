@@ -2,13 +2,14 @@
 
 #include <xgboost/c_api.h>
 
-#include <Eigen/Dense>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include "least_squares.hpp"
 
 namespace twin::limiter {
 namespace {
@@ -59,30 +60,19 @@ ModelInfo base_info(ModelKind kind, const Dataset& d, const std::vector<size_t>&
 
 LinearParameters fit_linear(const Dataset& d, const std::vector<size_t>& rows) {
   const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
+  Eigen::MatrixXd x(n, kFeatures), y(n, kQuantities);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (int f = 0; f < kFeatures; ++f) x(i, f) = d.x[rows[i]][f];
+    for (int q = 0; q < kQuantities; ++q) y(i, q) = d.y[rows[i]][q];
+  }
+  const LeastSquaresFit fit = fit_least_squares(x, y);
   LinearParameters p;
   for (int f = 0; f < kFeatures; ++f) {
-    double sum = 0, sum2 = 0;
-    for (size_t r : rows) sum += d.x[r][f];
-    const double mean = sum / n;
-    for (size_t r : rows) sum2 += (d.x[r][f] - mean) * (d.x[r][f] - mean);
-    const double sd = std::sqrt(sum2 / n);
-    p.mean[f] = mean;
-    p.scale[f] = sd > 1e-12 * std::max(1.0, std::abs(mean)) ? sd : 1.0;
+    p.mean[f] = fit.mean(f);
+    p.scale[f] = fit.scale(f);
+    for (int q = 0; q < kQuantities; ++q) p.coef[q][f] = fit.coef(f, q);
   }
-  Eigen::MatrixXd a(n, kFeatures + 1);
-  Eigen::MatrixXd b(n, kQuantities);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const size_t r = rows[i];
-    for (int f = 0; f < kFeatures; ++f) a(i, f) = (d.x[r][f] - p.mean[f]) / p.scale[f];
-    a(i, kFeatures) = 1.0;
-    for (int q = 0; q < kQuantities; ++q) b(i, q) = d.y[r][q];
-  }
-  // Minimum-norm least squares: a constant feature (all zeros once centred) gets 0.
-  const Eigen::MatrixXd solution = a.completeOrthogonalDecomposition().solve(b);
-  for (int q = 0; q < kQuantities; ++q) {
-    for (int f = 0; f < kFeatures; ++f) p.coef[q][f] = solution(f, q);
-    p.intercept[q] = solution(kFeatures, q);
-  }
+  for (int q = 0; q < kQuantities; ++q) p.intercept[q] = fit.intercept(q);
   return p;
 }
 
@@ -280,7 +270,7 @@ SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& d, c
                                "'s dataset has a non-finite feature");
     for (int q = 0; q < kQuantities; ++q) {
       QuantityErrors& e = out.quantity[q];
-      const double truth = d.y[r][q] / d.n_pw[r];
+      const double truth = d.y[r][q] / d.factor[r];
       const double err = std::abs(b.value[q] - truth);
       e.max_err = std::max(e.max_err, err);
       e.mae += err;

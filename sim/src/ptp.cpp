@@ -91,6 +91,11 @@ PtpMotion::PtpMotion(const JointVector& start, const JointVector& target, limite
     finished_ = true;
     return;
   }
+  if (const limiter::Status st = limits.begin_motion(start, target); st != limiter::Status::kOk) {
+    status_ = PtpStatus::kLimiterFailed;
+    error_ = std::string(limits.name()) + " limiter: " + limiter::to_string(st) + " for this motion";
+    return;
+  }
   const int n = options_.path_samples;
   table_.resize(n);
   path_table_.resize(n);

@@ -9,9 +9,11 @@
 // (derivation.hpp, FFD + zero-phase Butterworth by default).
 //
 // Units are KUKA's (deg or mm, per s^n), as in the recordings and the thesis's
-// tables. With the payload transform (eq. 3-2) on, v, a and j are multiplied by
-// n_pw = 1 - 0.9 * payload / 210 in both the state features and the targets, so a
-// prediction divides by n_pw to give the bound.
+// tables. v, a and j (state features and targets alike) are multiplied by the
+// target factor: the direction of motion (+1 or -1), so that every motion is
+// learned as one towards +, and, with the payload transform (eq. 3-2) on, by
+// n_pw = 1 - 0.9 * payload / 210. A prediction divides by the factor to give the
+// bound. Without the direction, a model at rest cannot tell which way to start.
 #pragma once
 
 #include <array>
@@ -30,7 +32,7 @@ const char* quantity_name(int quantity);  // "v", "a", "j"
 
 // Table 3-2, in this order: payload, start, travelled distance, progress, v, a, j,
 // the six other axes' positions, tool inertia x/y/z (eq. 2-1), tool CoM x/y/z;
-// then three of ours: the distance still to go (signed) and the deceleration that
+// then three of ours: the distance still to go (towards +) and the deceleration that
 // would stop there, v^2 / (2 |to go|), which tell when braking begins; and the
 // jerk one sample earlier, whose trend the next jerk continues.
 constexpr int kFeatures = 22;
@@ -41,6 +43,8 @@ std::vector<std::string> feature_names(int axis);
 
 // Eq. 3-2, with the rated payload of 210 kg.
 double normalized_payload(double payload_kg);
+// See above; from a feature vector it reads the payload and the distance.
+double target_factor(double payload_kg, double distance, bool payload_transform);
 
 // What stays constant over one motion (p_m of eq. 3-1), KUKA units.
 struct MotionContext {
@@ -88,8 +92,8 @@ struct Dataset {
   std::string hash;  // of the recordings' bytes and the options: keys trained models
   std::vector<std::string> feature_names;
   std::vector<FeatureVector> x;
-  std::vector<std::array<double, kQuantities>> y;  // next v, a, j (transformed if the option is on)
-  std::vector<double> n_pw;                         // per row, 1 without the transform
+  std::vector<std::array<double, kQuantities>> y;  // next v, a, j, times the target factor
+  std::vector<double> factor;                       // per row: bound = target / factor
   std::vector<DatasetMotion> motions;
 
   std::vector<size_t> rows(bool test) const;  // the train or test split

@@ -1,8 +1,9 @@
 // The Limiter: what the KR C4 allows each axis at the current state.
 //
 // Two implementations stand behind this interface: the physics-derived reference
-// (reference_limiter.hpp, the twin's hidden truth) and, later, models learned from
-// recordings. The emulated controller and the planners only ever see this.
+// (reference_limiter.hpp, the twin's hidden truth) and models learned from
+// recordings (learned_limiter.hpp). The emulated controller and the planners only
+// ever see this.
 #pragma once
 
 #include <array>
@@ -42,6 +43,10 @@ const char* to_string(Status status);
 class Limiter {
  public:
   virtual ~Limiter() = default;
+  // The programmed motion about to run (SI), before limits() is asked along it.
+  // A learned Limiter needs it (its features include the start and the distance);
+  // the reference ignores it. Called at planning time: may allocate, never throws.
+  virtual Status begin_motion(const JointVector& /*start*/, const JointVector& /*target*/) { return Status::kOk; }
   // Called on the 4 ms path: must not allocate or throw.
   virtual Status limits(const LimiterInput& state, Limits* out) = 0;
   virtual const char* name() const = 0;

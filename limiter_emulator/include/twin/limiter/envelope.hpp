@@ -1,0 +1,89 @@
+// The Limiter's envelope of a motion, learned: the peaks of the 100 % profile.
+//
+// The next-sample predictors (bounds_predictor.hpp) answer "what comes next on
+// the 100 % profile from here"; a controller needs "what may this axis do on this
+// motion". Rolling a next-sample model forward from rest to get it fails as the
+// thesis's artificial state update did (figure 5-2): at rest the model cannot know
+// when the motion starts, and its errors compound over hundreds of samples (we
+// measured rollouts that ran off to 200 % of the rated velocity). The envelope is
+// learned directly instead: per motion, from the motion parameters p_m of eq. 3-1,
+// the largest |v|, the largest acceleration towards the target, the largest
+// braking deceleration and the largest |j|.
+//
+// With two to four dozen motions per axis, recorded at a few poses and many
+// payloads, the model is a locally weighted regression: for a motion, training
+// motions are weighted by how close their geometry is (start, distance, the
+// other axes; Gaussian kernel on standardized values), and each peak is fitted
+// as a quadratic in the payload mass by weighted least squares. Physics shapes
+// it: drives limit torque, and torque / inertia bounds a and j, with the inertia
+// about an axis affine in the payload mass at a given pose, so a and j are
+// fitted as 1 / peak (gravity's share on A2, A3, A5 bends that; the quadratic
+// term takes it). Velocity is fitted as it is. A peak is learned only from
+// motions that dwell at it (a plateau): a short motion that never reaches its
+// velocity limit says nothing about it. The tool enters through its mass only.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "twin/limiter/dataset.hpp"
+#include "twin/limiter/limiter.hpp"
+
+namespace twin::limiter {
+
+enum EnvelopeTarget { kPeakVelocity = 0, kPeakAcceleration = 1, kPeakBraking = 2, kPeakJerk = 3 };
+constexpr int kEnvelopeTargets = 4;
+const char* envelope_target_name(int target);  // "v", "a_accel", "a_brake", "j"
+
+// Payload, then the geometry: start, distance, the six other axes.
+constexpr int kEnvelopeFeatures = 9;
+using EnvelopeFeatures = std::array<double, kEnvelopeFeatures>;
+std::vector<std::string> envelope_feature_names(int axis);
+void make_envelope_features(const MotionContext& context, EnvelopeFeatures* out);
+
+// One row per motion of a dataset; the peaks in the direction of motion (>= 0),
+// and whether the profile dwells at each (the rows a peak is learned from).
+struct EnvelopeData {
+  std::vector<EnvelopeFeatures> x;
+  std::vector<std::array<double, kEnvelopeTargets>> peaks;
+  std::vector<std::array<bool, kEnvelopeTargets>> plateau;
+  std::vector<bool> test;
+};
+EnvelopeData envelope_data(const Dataset& dataset);
+
+struct Envelope {
+  std::array<double, kEnvelopeTargets> peak{};  // KUKA units, >= 0
+};
+
+class EnvelopeModel {
+ public:
+  // Least squares on the train split of `dataset`. Throws std::invalid_argument
+  // without training motions.
+  static EnvelopeModel train(const Dataset& dataset, double bandwidth = 0.5);
+  // Throws std::runtime_error naming the file for a malformed file or a model of
+  // another axis or feature list.
+  static EnvelopeModel load(const std::string& path, int expected_axis = -1);
+  void save(const std::string& path) const;
+
+  // kInvalidInput for non-finite features; kOutsideModel when a peak comes out <= 0.
+  Status predict(const MotionContext& context, Envelope* out) const;
+
+  int axis() const { return axis_; }
+  const std::string& dataset_hash() const { return dataset_hash_; }
+
+ private:
+  int axis_ = 0;
+  std::string dataset_hash_;
+  double bandwidth_ = 0.5;        // of the kernel, in standardized units
+  EnvelopeFeatures scale_{};      // per geometry feature, for the distance
+  // The training motions: features, and per target the fitted value (peak or
+  // 1 / peak), NaN where the motion did not dwell at that peak.
+  std::vector<EnvelopeFeatures> x_;
+  std::vector<std::array<double, kEnvelopeTargets>> y_;
+};
+
+// DIR/envelope/<AXIS>.json
+std::string envelope_path(const std::string& model_dir, int axis);
+
+}  // namespace twin::limiter

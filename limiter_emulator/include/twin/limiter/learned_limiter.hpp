@@ -1,0 +1,51 @@
+// A Limiter learned from recordings: how the twin replays a real cell.
+//
+// When a motion is programmed (begin_motion), each moving axis's learned envelope
+// (envelope.hpp) gives its limits for the whole motion: the peak |v|, the peak
+// acceleration towards the target and the peak braking deceleration (mapped to
+// the axis's + and - directions), and the peak |j| of the 100 % profile the
+// recordings showed for such a motion. A PTP planned under them runs that profile.
+// An axis the motion does not move is held: its rated velocity, and no
+// acceleration or jerk.
+//
+// The envelope of each axis was learned from single-axis motions; in a
+// synchronized motion each axis gets the envelope of moving alone from the same
+// start pose.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+
+#include "twin/limiter/envelope.hpp"
+#include "twin/limiter/limiter.hpp"
+
+namespace twin::limiter {
+
+using EnvelopeSet = std::array<std::optional<EnvelopeModel>, kAxes>;
+
+// Loads DIR/envelope/<AXIS>.json (a model folder of `twin train`) or, failing
+// that, DIR/<AXIS>.json for every axis present. Throws std::runtime_error naming
+// the file, or the folder if it holds no envelope.
+EnvelopeSet load_envelope_set(const std::string& dir);
+
+class LearnedLimiter final : public Limiter {
+ public:
+  LearnedLimiter(const models::RobotDescription& robot, const models::Payload& payload, EnvelopeSet envelopes);
+
+  // kOutsideModel when a moving axis has no envelope or its envelope is not
+  // positive there; kInvalidInput for non-finite positions.
+  Status begin_motion(const JointVector& start, const JointVector& target) override;
+  // The limits of the programmed motion; kOutsideModel before one is programmed.
+  Status limits(const LimiterInput& state, Limits* out) override;
+  const char* name() const override { return "learned"; }
+
+ private:
+  JointVector rated_velocity_{};
+  models::Payload payload_;
+  EnvelopeSet envelopes_;
+  Limits limits_{};
+  bool planned_ = false;
+};
+
+}  // namespace twin::limiter

@@ -1,0 +1,242 @@
+#include "twin/limiter/envelope.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include "twin/limiter/recording.hpp"
+
+namespace twin::limiter {
+namespace {
+
+using nlohmann::json;
+constexpr const char* kFormat = "twin-envelope-model 1";
+
+// a and j are fitted as 1 / peak (see the header).
+bool inverse(int target) { return target != kPeakVelocity; }
+
+// Samples at (nearly) a peak that make a plateau: 40 ms for v, 12 ms for a; the
+// jerk peak is reached at the start of every motion.
+bool dwells(const std::vector<double>& values, double peak, int target) {
+  if (target == kPeakJerk) return true;
+  const int needed = target == kPeakVelocity ? 10 : 3;
+  const double share = target == kPeakVelocity ? 0.999 : 0.99;
+  int run = 0;
+  for (double value : values) {
+    run = value >= share * peak ? run + 1 : 0;
+    if (run >= needed) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+const char* envelope_target_name(int target) {
+  static const char* names[] = {"v", "a_accel", "a_brake", "j"};
+  return target >= 0 && target < kEnvelopeTargets ? names[target] : "?";
+}
+
+std::vector<std::string> envelope_feature_names(int axis) {
+  std::vector<std::string> names = {"payload_kg", "start", "distance"};
+  for (int other = 0; other < models::kAxes; ++other)
+    if (other != axis) names.push_back(std::string("q_") + models::axis_name(other));
+  return names;
+}
+
+void make_envelope_features(const MotionContext& c, EnvelopeFeatures* out) {
+  EnvelopeFeatures& x = *out;
+  x[0] = c.payload_kg;
+  x[1] = c.start;
+  x[2] = c.distance;
+  int f = 3;
+  for (int other = 0; other < models::kAxes; ++other)
+    if (other != c.axis) x[f++] = c.pose_kuka[other];
+}
+
+EnvelopeData envelope_data(const Dataset& d) {
+  EnvelopeData e;
+  for (const DatasetMotion& m : d.motions) {
+    // Rows hold value * factor; dividing by n_pw alone leaves the direction frame
+    // (positive towards the target).
+    const double n = d.options.payload_transform ? normalized_payload(m.payload_kg) : 1.0;
+    std::array<std::vector<double>, kEnvelopeTargets> series;
+    for (size_t r = m.begin; r < m.end; ++r) {
+      series[kPeakVelocity].push_back(d.y[r][kVelocity] / n);
+      series[kPeakAcceleration].push_back(d.y[r][kAcceleration] / n);
+      series[kPeakBraking].push_back(-d.y[r][kAcceleration] / n);
+      series[kPeakJerk].push_back(std::abs(d.y[r][kJerk]) / n);
+    }
+    std::array<double, kEnvelopeTargets> peak{};
+    std::array<bool, kEnvelopeTargets> plateau{};
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      for (double value : series[t]) peak[t] = std::max(peak[t], value);
+      plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
+    }
+    EnvelopeFeatures x;
+    make_envelope_features(m.context, &x);
+    e.x.push_back(x);
+    e.peaks.push_back(peak);
+    e.plateau.push_back(plateau);
+    e.test.push_back(m.test);
+  }
+  return e;
+}
+
+EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
+  if (!(bandwidth > 0)) throw std::invalid_argument("envelope: bandwidth must be > 0");
+  const EnvelopeData e = envelope_data(d);
+  EnvelopeModel m;
+  m.axis_ = d.axis;
+  m.dataset_hash_ = d.hash;
+  m.bandwidth_ = bandwidth;
+  // Where no motion dwells at a peak (an axis too fast to reach its velocity on
+  // the recorded motions), every motion's peak is used: what it reached.
+  std::array<bool, kEnvelopeTargets> any_plateau{};
+  std::array<bool, kEnvelopeTargets> any_motion{};
+  for (size_t r = 0; r < e.x.size(); ++r)
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      any_plateau[t] = any_plateau[t] || (!e.test[r] && e.plateau[r][t]);
+      any_motion[t] = any_motion[t] || (!e.test[r] && e.peaks[r][t] > 0);
+    }
+  for (size_t r = 0; r < e.x.size(); ++r) {
+    if (e.test[r]) continue;
+    std::array<double, kEnvelopeTargets> y;
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      const bool use = any_plateau[t] ? e.plateau[r][t] : e.peaks[r][t] > 0;
+      y[t] = use ? (inverse(t) ? 1.0 / e.peaks[r][t] : e.peaks[r][t]) : NAN;
+    }
+    m.x_.push_back(e.x[r]);
+    m.y_.push_back(y);
+  }
+  for (int t = 0; t < kEnvelopeTargets; ++t)
+    if (!any_motion[t])
+      throw std::invalid_argument(std::string("envelope of ") + models::axis_name(d.axis) +
+                                  ": no training motion reaches a peak " + envelope_target_name(t));
+  m.scale_.fill(1);
+  for (int f = 1; f < kEnvelopeFeatures; ++f) {
+    double mean = 0, var = 0;
+    for (const auto& x : m.x_) mean += x[f] / m.x_.size();
+    for (const auto& x : m.x_) var += (x[f] - mean) * (x[f] - mean) / m.x_.size();
+    // Floored at 1 deg (or mm): a pose that differs only by encoder noise is the
+    // same pose, and noise-sized spreads would otherwise set the distance scale.
+    m.scale_[f] = std::max(1.0, std::sqrt(var));
+  }
+  return m;
+}
+
+Status EnvelopeModel::predict(const MotionContext& context, Envelope* out) const {
+  EnvelopeFeatures x;
+  make_envelope_features(context, &x);
+  for (double value : x)
+    if (!std::isfinite(value)) return Status::kInvalidInput;
+  // Kernel weights on the geometry, relative to the nearest motion so that a pose
+  // far from all of them still gets its nearest neighbours' fit.
+  std::vector<double> d2(x_.size());
+  double nearest = INFINITY;
+  for (size_t r = 0; r < x_.size(); ++r) {
+    double sum = 0;
+    for (int f = 1; f < kEnvelopeFeatures; ++f) {
+      const double z = (x[f] - x_[r][f]) / scale_[f];
+      sum += z * z;
+    }
+    d2[r] = sum;
+    nearest = std::min(nearest, sum);
+  }
+  const double m = x[0];
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    // Weighted least squares of y on (1, m, m^2), payload in units of 100 kg;
+    // a tiny ridge keeps a pose with one or two payloads solvable (it then falls
+    // back towards a constant or a line).
+    // The degree drops to what the payloads that carry weight can determine.
+    double distinct[3];
+    int n_distinct = 0;
+    for (size_t r = 0; r < x_.size() && n_distinct < 3; ++r) {
+      if (std::isnan(y_[r][t]) || d2[r] - nearest > 2 * bandwidth_ * bandwidth_ * 4.6) continue;  // w > 1 %
+      bool seen = false;
+      for (int k = 0; k < n_distinct; ++k) seen = seen || std::abs(distinct[k] - x_[r][0]) < 1e-9;
+      if (!seen) distinct[n_distinct++] = x_[r][0];
+    }
+    const int terms = std::max(1, n_distinct);
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    for (size_t r = 0; r < x_.size(); ++r) {
+      if (std::isnan(y_[r][t])) continue;
+      const double w = std::exp(-(d2[r] - nearest) / (2 * bandwidth_ * bandwidth_));
+      if (w < 1e-12) continue;
+      const double p = x_[r][0] / 100;
+      const Eigen::Vector3d basis(1, p, p * p);
+      normal += w * basis * basis.transpose();
+      rhs += w * y_[r][t] * basis;
+    }
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    c.head(terms) = normal.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
+    const double p = m / 100;
+    const double y = c(0) + c(1) * p + c(2) * p * p;
+    if (!(y > 0) || !std::isfinite(y)) return Status::kOutsideModel;
+    out->peak[t] = inverse(t) ? 1.0 / y : y;
+  }
+  return Status::kOk;
+}
+
+void EnvelopeModel::save(const std::string& path) const {
+  json y = json::array();
+  for (const auto& row : y_) {
+    json r = json::array();
+    for (double v : row) r.push_back(std::isnan(v) ? json(nullptr) : json(v));  // null: no plateau
+    y.push_back(r);
+  }
+  const json doc = {{"format", kFormat},
+                    {"axis", models::axis_name(axis_)},
+                    {"features", envelope_feature_names(axis_)},
+                    {"targets", {"v", "1/a_accel", "1/a_brake", "1/j"}},
+                    {"dataset_hash", dataset_hash_},
+                    {"bandwidth", bandwidth_},
+                    {"scale", scale_},
+                    {"x", x_},
+                    {"y", y}};
+  write_file_atomically(path, doc.dump() + "\n");
+}
+
+EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  try {
+    const json doc = json::parse(in);
+    if (doc.value("format", std::string()) != kFormat)
+      throw std::runtime_error(path + ": expected \"format\": \"" + kFormat + "\"");
+    EnvelopeModel m;
+    const std::string axis = doc.at("axis").get<std::string>();
+    m.axis_ = models::axis_index(axis);
+    if (m.axis_ < 0) throw std::runtime_error(path + ": axis: unknown axis \"" + axis + "\"");
+    if (expected_axis >= 0 && m.axis_ != expected_axis)
+      throw std::runtime_error(path + ": axis: an envelope of " + axis + ", expected " +
+                               models::axis_name(expected_axis));
+    if (doc.at("features").get<std::vector<std::string>>() != envelope_feature_names(m.axis_))
+      throw std::runtime_error(path + ": features: not this program's envelope features for " + axis);
+    m.dataset_hash_ = doc.at("dataset_hash").get<std::string>();
+    m.bandwidth_ = doc.at("bandwidth").get<double>();
+    m.scale_ = doc.at("scale").get<EnvelopeFeatures>();
+    m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
+    for (const json& row : doc.at("y")) {
+      if (!row.is_array() || row.size() != kEnvelopeTargets) throw std::runtime_error(path + ": y: expected 4 per motion");
+      std::array<double, kEnvelopeTargets> y;
+      for (int t = 0; t < kEnvelopeTargets; ++t) y[t] = row[t].is_null() ? NAN : row[t].get<double>();
+      m.y_.push_back(y);
+    }
+    if (m.x_.size() != m.y_.size() || m.x_.empty()) throw std::runtime_error(path + ": x and y: expected one row per motion");
+    if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
+    for (double s : m.scale_)
+      if (!(s > 0)) throw std::runtime_error(path + ": scale: expected positive feature scales");
+    return m;
+  } catch (const json::exception& e) {
+    throw std::runtime_error(path + ": malformed envelope file: " + e.what());
+  }
+}
+
+std::string envelope_path(const std::string& model_dir, int axis) {
+  return model_dir + "/envelope/" + models::axis_name(axis) + ".json";
+}
+
+}  // namespace twin::limiter

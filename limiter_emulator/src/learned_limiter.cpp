@@ -1,0 +1,76 @@
+#include "twin/limiter/learned_limiter.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace twin::limiter {
+namespace fs = std::filesystem;
+
+namespace {
+
+// KUKA units per SI unit of a rate (deg per rad, or mm per m).
+double rate_scale(int axis) { return models::to_kuka(axis, 1.0) - models::to_kuka(axis, 0.0); }
+
+}  // namespace
+
+EnvelopeSet load_envelope_set(const std::string& dir) {
+  EnvelopeSet set;
+  const fs::path nested = fs::path(dir) / "envelope";
+  const fs::path folder = fs::is_directory(nested) ? nested : fs::path(dir);
+  bool any = false;
+  for (int axis = 0; axis < kAxes; ++axis) {
+    const fs::path file = folder / (std::string(models::axis_name(axis)) + ".json");
+    if (!fs::exists(file)) continue;
+    set[axis] = EnvelopeModel::load(file.string(), axis);
+    any = true;
+  }
+  if (!any) throw std::runtime_error(folder.string() + ": no envelope files (<AXIS>.json); run twin train");
+  return set;
+}
+
+LearnedLimiter::LearnedLimiter(const models::RobotDescription& robot, const models::Payload& payload,
+                               EnvelopeSet envelopes)
+    : payload_(payload), envelopes_(std::move(envelopes)) {
+  for (int axis = 0; axis < kAxes; ++axis) rated_velocity_[axis] = robot.axes[axis].rated_velocity;
+}
+
+Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector& target) {
+  planned_ = false;
+  for (int i = 0; i < kAxes; ++i)
+    if (!std::isfinite(start[i]) || !std::isfinite(target[i])) return Status::kInvalidInput;
+  MotionContext c;
+  c.payload_kg = payload_.mass;
+  c.tool_inertia = payload_.thesis_inertia;
+  c.tool_com = payload_.com;
+  for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start[i]);
+  for (int axis = 0; axis < kAxes; ++axis) {
+    AxisLimits& lim = limits_.axis[axis];
+    lim = {rated_velocity_[axis], 0, 0, 0};
+    if (std::abs(target[axis] - start[axis]) < 1e-12) continue;
+    if (!envelopes_[axis]) return Status::kOutsideModel;
+    c.axis = axis;
+    c.start = c.pose_kuka[axis];
+    c.distance = models::to_kuka(axis, target[axis]) - c.start;
+    Envelope e;
+    if (const Status st = envelopes_[axis]->predict(c, &e); st != Status::kOk) return st;
+    const double scale = rate_scale(axis);
+    const bool positive = c.distance > 0;
+    lim.velocity = e.peak[kPeakVelocity] / scale;
+    lim.accel_pos = e.peak[positive ? kPeakAcceleration : kPeakBraking] / scale;
+    lim.accel_neg = e.peak[positive ? kPeakBraking : kPeakAcceleration] / scale;
+    lim.jerk = e.peak[kPeakJerk] / scale;
+  }
+  planned_ = true;
+  return Status::kOk;
+}
+
+Status LearnedLimiter::limits(const LimiterInput& state, Limits* out) {
+  if (!planned_) return Status::kOutsideModel;
+  for (double q : state.q)
+    if (!std::isfinite(q)) return Status::kInvalidInput;
+  *out = limits_;
+  return Status::kOk;
+}
+
+}  // namespace twin::limiter
