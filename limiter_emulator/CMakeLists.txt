@@ -16,5 +16,6 @@ target_include_directories(twin_limiter PUBLIC include)
 target_include_directories(twin_limiter SYSTEM PRIVATE ${XGBOOST_INCLUDE_DIR})
 target_link_libraries(twin_limiter PUBLIC twin_models PRIVATE nlohmann_json::nlohmann_json ${XGBOOST_LIBRARY})
 
-twin_add_test(limiter_test tests/reference_limiter_test.cpp tests/derivation_test.cpp tests/recording_test.cpp)
+twin_add_test(limiter_test tests/reference_limiter_test.cpp tests/derivation_test.cpp tests/recording_test.cpp
+  tests/learning_test.cpp)
 target_link_libraries(limiter_test PRIVATE twin_limiter)

@@ -6,4 +6,7 @@ target_link_libraries(twin_test_support PUBLIC twin_models GTest::gtest)
 twin_add_test(chapter2_findings_test chapter2_findings_test.cpp)
 target_link_libraries(chapter2_findings_test PRIVATE twin_sim)
 
+twin_add_test(learned_limiter_test learned_limiter_test.cpp)
+target_link_libraries(learned_limiter_test PRIVATE twin_sim twin_limiter)
+
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)

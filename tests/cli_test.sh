@@ -36,6 +36,14 @@ bad() {  # bad NAME EXPECTED_WORD ARGS...
   check "$name: nothing written" test ! -e "$out"
   check "$name: no temporary left" bash -c "! ls '$dir' | grep -q tmp"
 }
+refused() {  # refused NAME EXPECTED_WORD ARGS...: for commands that write no single file
+  local name="$1" word="$2"; shift 2
+  "$twin" "$@" > /dev/null 2> "$dir/err"
+  local rc=$?
+  check "$name: non-zero exit" test "$rc" -ne 0
+  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
+  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+}
 bad "unknown pose" "--pose" record --joint A1 --pose nowhere
 bad "unknown joint" "--joint" record --joint A9
 bad "payload too heavy" "--payload" record --payload 250
@@ -58,6 +66,49 @@ rm "$dir/grid/E1/conf1_076kg.csv"
 "$twin" record-grid --joint E1 --out "$dir/grid" --json > "$dir/grid2.json" 2> /dev/null
 check "grid: resumes, recording only the missing file" grep -q '"recorded":1' "$dir/grid2.json"
 check "grid: no temporaries" bash -c "! ls '$dir/grid/E1' | grep -q tmp"
+
+# Time-derivation of a recording.
+"$twin" derive --in "$dir/a.csv" --out "$dir/a_profile.csv" --json > "$dir/derive.json"
+check "derive: a profile with v, a, j of the moving axis" grep -q "^time_s,A4,A4_v,A4_a,A4_j$" "$dir/a_profile.csv"
+check "derive: one row per sample" test "$(grep -c '^[0-9]' "$dir/a_profile.csv")" -eq "$(grep -c '^[0-9]' "$dir/a.csv")"
+"$twin" derive --in "$dir/a.csv" --out "$dir/a_kalman.csv" --method kalman > /dev/null
+check "derive: the Kalman estimate differs from FFD" bash -c "! cmp -s '$dir/a_profile.csv' '$dir/a_kalman.csv'"
+bad "derive: unknown method" "--method" derive --in "$dir/a.csv" --method spline
+bad "derive: missing recording" "nothing.csv" derive --in "$dir/nothing.csv"
+
+# Train and evaluate on the E1 grid above (two fast models), then host the learned
+# envelope in the twin.
+"$twin" train --data "$dir/grid" --model "$dir/models" --joint E1 --models linear,xgb --rounds 50 --json \
+  > "$dir/train.json"
+check "train: model files per kind and axis" test -s "$dir/models/xgb/E1.json" -a -s "$dir/models/linear/E1.json"
+check "train: the envelope" test -s "$dir/models/envelope/E1.json"
+"$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models linear,xgb --rounds 50 --json \
+  > "$dir/eval.json"
+check "evaluate: one JSON line" test "$(wc -l < "$dir/eval.json")" -eq 1
+check "evaluate: the issue's shape" python3 -c "
+import json, sys
+d = json.load(open('$dir/eval.json'))['models']
+for m in ('linear', 'xgb'):
+    for split in ('train', 'test'):
+        for q in 'vaj':
+            e = d[m]['E1'][split][q]
+            assert all(k in e for k in ('max_err', 'max_err_pct', 'mae', 'mae_pct', 'conservative_share')), e
+"
+"$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models linear,xgb --rounds 50 --json \
+  > "$dir/eval2.json"
+check "evaluate: cached models give identical tables" cmp -s "$dir/eval.json" "$dir/eval2.json"
+"$twin" record --joint E1 --pose shorter --payload 76 --limiter "learned:$dir/models" --out "$dir/l.csv" --json \
+  > "$dir/l.json"
+check "record under the learned Limiter" grep -q '"max_abs_v"' "$dir/l.json"
+check "the recording names its Limiter" grep -q "^# limiter: learned:" "$dir/l.csv"
+bad "unknown limiter" "--limiter" record --limiter physics
+bad "a learned Limiter without models" "--limiter" record --limiter "learned:$dir/nowhere"
+refused "train: unknown model" "--models" train --data "$dir/grid" --models forest
+refused "evaluate: missing data folder" "--data" evaluate --data "$dir/nowhere"
+printf '{"format": "twin-bounds-model 1", "kind": "xgb", "axis": "A1"}' > "$dir/models/xgb/E1.json"
+"$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models xgb --rounds 50 > /dev/null 2> "$dir/err"
+check "evaluate: a broken cached model is retrained, and says so" grep -q "retraining" "$dir/err"
+check "evaluate: ... and replaced" grep -q '"axis":"E1"' "$dir/models/xgb/E1.json"
 
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0

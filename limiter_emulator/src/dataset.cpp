@@ -151,6 +151,12 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
     while (last + 1 < n && std::abs(p.v[last + 1]) > moving_v) ++last;
     if (last + 1 < n) ++last;
     k = last + 1;
+    // Start and target are where the axis rests: the middle of the quiet runs
+    // either side (a jerk-limited departure and arrival creep below the threshold).
+    size_t rest_before = first;
+    while (rest_before > 0 && std::abs(p.v[rest_before - 1]) <= moving_v) --rest_before;
+    size_t settle = last;
+    while (settle + 1 < n && std::abs(p.v[settle + 1]) <= moving_v) ++settle;
     DatasetMotion motion;
     motion.file = file;
     motion.pose = r.meta.pose;
@@ -160,8 +166,8 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
     MotionContext& c = motion.context;
     c.axis = axis;
     c.payload_kg = r.meta.payload_kg;
-    c.start = r.position_kuka[first][axis];
-    c.distance = r.position_kuka[last][axis] - c.start;
+    c.start = r.position_kuka[(rest_before + first) / 2][axis];
+    c.distance = r.position_kuka[(last + settle) / 2][axis] - c.start;
     c.pose_kuka = r.position_kuka[first];
     c.tool_inertia = r.meta.tool_inertia;
     c.tool_com = r.meta.tool_com_m;

@@ -1,0 +1,397 @@
+// The learned Limiter's pieces on synthetic recordings with known profiles: the
+// dataset's rows and splits, refused inputs, the conservative objective's
+// derivatives, the flat tree evaluator against XGBoost's own predictions, model
+// files, and allocation-free prediction.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <new>
+#include <random>
+#include <unistd.h>
+
+#include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/dataset.hpp"
+#include "twin/limiter/envelope.hpp"
+#include "twin/limiter/recording.hpp"
+#include "twin/limiter/training.hpp"
+
+// Counts heap allocations while armed: prediction must make none.
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t size) {
+  if (g_count_allocations) ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace twin::limiter {
+namespace {
+
+namespace fs = std::filesystem;
+
+int property_count() {
+  const char* env = std::getenv("TWIN_PROPERTY_COUNT");
+  return env ? std::max(1, std::atoi(env)) : 200;
+}
+
+// A cycloidal A1 motion start -> target -> start, slower with more payload, with
+// rest before, between and after: known, smooth profiles.
+Recording synthetic(double payload, double start, double target, int axis = 0) {
+  Recording r;
+  r.meta.joints = models::axis_name(axis);
+  r.meta.pose = "synthetic";
+  r.meta.payload_kg = payload;
+  r.meta.tool_mass_kg = payload;
+  r.meta.tool_inertia = Eigen::Vector3d(0.01 * payload, 0.02 * payload, 0.01 * payload);
+  r.meta.tool_com_m = Eigen::Vector3d(0, 0, payload > 0 ? 0.1 : 0);
+  models::JointVector pose = {0, -90, 90, 0, -90, 0, -4000};
+  pose[axis] = start;
+  r.meta.start_kuka = pose;
+  r.meta.target_kuka = pose;
+  r.meta.target_kuka[axis] = target;
+  const double duration = 1.0 + payload / 200.0;
+  const double dt = 0.004;
+  double t = 0;
+  auto push = [&](double q) {
+    models::JointVector p = pose;
+    p[axis] = q;
+    r.time_s.push_back(t);
+    r.position_kuka.push_back(p);
+    t += dt;
+  };
+  auto rest = [&](double q) {
+    for (int k = 0; k < 25; ++k) push(q);
+  };
+  auto move = [&](double from, double to) {
+    const int n = static_cast<int>(duration / dt);
+    for (int k = 1; k <= n; ++k) {
+      const double u = static_cast<double>(k) / n;
+      push(from + (to - from) * (u - std::sin(2 * M_PI * u) / (2 * M_PI)));
+    }
+  };
+  rest(start);
+  move(start, target);
+  rest(target);
+  move(target, start);
+  rest(start);
+  return r;
+}
+
+class LearningTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("twin-learning-test-" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "A1");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const Recording& r) {
+    const std::string path = (dir_ / "A1" / name).string();
+    write_recording(path, r);
+    return path;
+  }
+  // Payloads in the train split and the two test payloads of table 3-1.
+  void write_grid() {
+    for (double p : {0.0, 6.0, 16.0, 36.0, 56.0, 76.0, 106.0, 126.0}) {
+      char name[32];
+      std::snprintf(name, sizeof name, "synthetic_%03.0fkg.csv", p);
+      write(name, synthetic(p, -60, 60));
+    }
+  }
+  fs::path dir_;
+};
+
+TEST(ConservativeLoss, GradientAndHessianMatchFiniteDifferences) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> value(-1.5, 1.5), alpha(0, 1), gamma(0, 3);
+  const int n = property_count();
+  for (int k = 0; k < n; ++k) {
+    const ConservativeLoss loss{alpha(rng), gamma(rng)};
+    const double zhat = value(rng), z = value(rng), h = 1e-5;
+    double g, hess;
+    loss.derivatives(zhat, z, &g, &hess);
+    const double fd_g = (loss.value(zhat + h, z) - loss.value(zhat - h, z)) / (2 * h);
+    double g_plus, g_minus, unused;
+    loss.derivatives(zhat + h, z, &g_plus, &unused);
+    loss.derivatives(zhat - h, z, &g_minus, &unused);
+    const double fd_h = (g_plus - g_minus) / (2 * h);
+    EXPECT_NEAR(g, fd_g, 1e-6 * std::max(1.0, std::abs(g))) << "alpha " << loss.alpha << " gamma " << loss.gamma;
+    EXPECT_NEAR(hess, fd_h, 1e-5 * std::max(1.0, std::abs(hess)));
+    EXPECT_GT(hess, 0);
+  }
+}
+
+TEST(ConservativeLoss, AlphaZeroIsTheSquaredError) {
+  const ConservativeLoss loss{0, 1.5};
+  double g, h;
+  loss.derivatives(0.3, 0.5, &g, &h);
+  EXPECT_DOUBLE_EQ(loss.value(0.3, 0.5), 0.04);
+  EXPECT_DOUBLE_EQ(g, -0.4);
+  EXPECT_DOUBLE_EQ(h, 2.0);
+  // Over-predicting a magnitude costs more than under-predicting it by as much.
+  const ConservativeLoss conservative{0.5, 1.5};
+  EXPECT_GT(conservative.value(0.6, 0.5), conservative.value(0.4, 0.5));
+  EXPECT_GT(conservative.value(-0.6, -0.5), conservative.value(-0.4, -0.5));
+}
+
+TEST_F(LearningTest, RowsAreTheNextSampleOfEachMotionWithTheThesisSplit) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  ASSERT_EQ(d.motions.size(), 16u);  // 8 recordings, out and back
+  EXPECT_EQ(d.feature_names.size(), static_cast<size_t>(kFeatures));
+  EXPECT_EQ(d.feature_names, feature_names(0));
+  size_t test_motions = 0;
+  for (const DatasetMotion& m : d.motions) {
+    EXPECT_EQ(m.test, m.payload_kg == 6 || m.payload_kg == 76) << m.file;
+    test_motions += m.test;
+    EXPECT_NEAR(std::abs(m.context.distance), 120, 1e-6);
+    // Progress runs 0 -> 1 along the motion.
+    EXPECT_NEAR(d.x[m.begin][3], 0, 0.01);
+    EXPECT_GT(d.x[m.end - 1][3], 0.98);
+    for (size_t r = m.begin; r + 1 < m.end; ++r)
+      for (int q = 0; q < kQuantities; ++q)
+        ASSERT_DOUBLE_EQ(d.y[r][q], d.x[r + 1][kStateFeature + q]) << "row " << r << " " << quantity_name(q);
+    // The bound (target / factor) is the derived profile: peak v = 2 D / T.
+    double peak_v = 0, peak_transformed = 0;
+    for (size_t r = m.begin; r < m.end; ++r) {
+      peak_v = std::max(peak_v, std::abs(d.y[r][kVelocity] / d.factor[r]));
+      peak_transformed = std::max(peak_transformed, d.y[r][kVelocity]);  // towards + in the direction frame
+    }
+    const double exact = 2 * 120 / (1.0 + m.payload_kg / 200.0);
+    EXPECT_NEAR(peak_v, exact, 0.01 * exact);
+    EXPECT_NEAR(peak_transformed, exact * normalized_payload(m.payload_kg), 0.01 * exact);
+  }
+  EXPECT_EQ(test_motions, 4u);
+  EXPECT_EQ(d.rows(false).size() + d.rows(true).size(), d.x.size());
+  // Folds: whole motions, disjoint, together the train split.
+  std::vector<size_t> train, validate, all;
+  for (int f = 0; f < 3; ++f) {
+    d.fold(f, 3, &train, &validate);
+    EXPECT_EQ(train.size() + validate.size(), d.rows(false).size());
+    all.insert(all.end(), validate.begin(), validate.end());
+  }
+  std::sort(all.begin(), all.end());
+  EXPECT_EQ(all, d.rows(false));
+  EXPECT_THROW(d.fold(3, 3, &train, &validate), std::invalid_argument);
+}
+
+TEST_F(LearningTest, TheHashFollowsTheBytes) {
+  write_grid();
+  const std::string h1 = build_dataset(dir_.string(), 0).hash;
+  EXPECT_EQ(build_dataset(dir_.string(), 0).hash, h1);
+  write("synthetic_176kg.csv", synthetic(176, -60, 60));
+  EXPECT_NE(build_dataset(dir_.string(), 0).hash, h1);
+}
+
+// The error names the file (and the line where there is one).
+void expect_refused(const std::string& dir, const std::string& file, const std::string& word) {
+  try {
+    build_dataset(dir, 0);
+    FAIL() << "expected " << file << " to be refused";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file), std::string::npos) << what;
+    EXPECT_NE(what.find(word), std::string::npos) << what;
+  }
+}
+
+TEST_F(LearningTest, RefusesRecordingsThatCannotBeLearnedFrom) {
+  write_grid();
+  // A second axis moving.
+  Recording mixed = synthetic(16, -60, 60);
+  for (size_t k = 40; k < mixed.position_kuka.size(); ++k) mixed.position_kuka[k][1] += 2.0;
+  const std::string mixed_file = write("synthetic_016kg.csv", mixed);
+  expect_refused(dir_.string(), mixed_file + ":", "A2 moves");
+  // A recording of another axis in A1's folder.
+  Recording other = synthetic(16, -60, 60);
+  other.meta.joints = "A2";
+  write("synthetic_016kg.csv", other);
+  expect_refused(dir_.string(), mixed_file, "expected \"A1\"");
+  // Another sample time (consistent with its own time column).
+  Recording slow = synthetic(16, -60, 60);
+  slow.meta.dt_s = 0.012;
+  for (size_t k = 0; k < slow.time_s.size(); ++k) slow.time_s[k] = 0.012 * k;
+  write("synthetic_016kg.csv", slow);
+  expect_refused(dir_.string(), mixed_file, "dt_s");
+  // A gap, a NaN, a missing header line: refused by the reader, with the line.
+  write("synthetic_016kg.csv", synthetic(16, -60, 60));
+  std::ifstream in(mixed_file);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  auto rewrite = [&](const std::string& t) { std::ofstream(mixed_file, std::ios::trunc) << t; };
+  std::string gap = text;
+  const size_t row = gap.find("\n0.100,");
+  gap.erase(row, gap.find('\n', row + 1) - row);
+  rewrite(gap);
+  expect_refused(dir_.string(), mixed_file + ":", "gap");
+  std::string nan = text;
+  nan.replace(nan.find(",-90.000000", nan.find("\n0.100,")), 11, ",nan");
+  rewrite(nan);
+  expect_refused(dir_.string(), mixed_file + ":", "not a finite number");
+  std::string headless = text;
+  const size_t payload_line = headless.find("# payload_kg:");
+  headless.erase(payload_line, headless.find('\n', payload_line) + 1 - payload_line);
+  rewrite(headless);
+  expect_refused(dir_.string(), mixed_file + ":", "payload_kg");
+  // An empty folder.
+  EXPECT_THROW(build_dataset((dir_ / "nothing").string(), 0), std::runtime_error);
+}
+
+TrainingOptions small_training() {
+  TrainingOptions o;
+  o.rf_trees = 10;
+  o.rf_depth = 8;
+  o.xgb_rounds = 60;
+  o.xgb_depth = 6;
+  o.threads = 2;
+  return o;
+}
+
+TEST_F(LearningTest, FlatTreesReproduceXgboostAndReloadIdentically) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const std::vector<size_t> train = d.rows(false);
+  const auto linear = train_predictor(ModelKind::kLinear, d, train, small_training());
+  for (ModelKind kind : all_model_kinds()) {
+    SCOPED_TRACE(to_string(kind));
+    TrainingReport report;
+    const auto model = train_predictor(kind, d, train, small_training(), &report);
+    EXPECT_EQ(model->info().kind, kind);
+    EXPECT_EQ(model->info().dataset_hash, d.hash);
+    if (kind != ModelKind::kLinear) {
+      // The library's margin is the trees' output (base_score 0), in scaled units;
+      // ours adds it, times the scale, to the linear base fitted on the same rows.
+      ASSERT_EQ(report.library_margin[0].size(), train.size());
+      double worst = 0;
+      for (size_t i = 0; i < train.size(); ++i) {
+        std::array<double, kQuantities> total, base;
+        ASSERT_EQ(model->predict_transformed(d.x[train[i]], &total), Status::kOk);
+        ASSERT_EQ(linear->predict_transformed(d.x[train[i]], &base), Status::kOk);
+        for (int q = 0; q < kQuantities; ++q) {
+          const double trees = (total[q] - base[q]) / model->info().target_scale[q];
+          worst = std::max(worst, std::abs(trees - report.library_margin[q][i]));
+        }
+      }
+      EXPECT_LT(worst, 1e-5) << "largest difference to XGBoost's own prediction (scaled units)";
+    }
+    const std::string path = (dir_ / (std::string(to_string(kind)) + ".json")).string();
+    save_predictor(path, *model);
+    const auto back = load_predictor(path, 0);
+    for (size_t r : d.rows(true)) {
+      Bounds a, b;
+      ASSERT_EQ(model->predict(d.x[r], &a), Status::kOk);
+      ASSERT_EQ(back->predict(d.x[r], &b), Status::kOk);
+      for (int q = 0; q < kQuantities; ++q) ASSERT_EQ(a.value[q], b.value[q]) << "row " << r;
+    }
+    EXPECT_THROW(load_predictor(path, 1), std::runtime_error);
+  }
+}
+
+TEST_F(LearningTest, ModelFilesForAnotherAxisOrFeatureListAreRefused) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const std::string path = (dir_ / "xgb.json").string();
+  save_predictor(path, *train_predictor(ModelKind::kXgb, d, d.rows(false), small_training()));
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto refused = [&](const std::string& edited, const std::string& word) {
+    std::ofstream(path, std::ios::trunc) << edited;
+    try {
+      load_predictor(path, 0);
+      ADD_FAILURE() << "expected a refusal naming " << word;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  std::string other_axis = text;
+  other_axis.replace(other_axis.find("\"axis\":\"A1\""), 11, "\"axis\":\"A2\"");
+  refused(other_axis, "axis");
+  std::string other_features = text;
+  other_features.replace(other_features.find("\"to_go\""), 7, "\"to_gx\"");
+  refused(other_features, "features");
+  refused(text.substr(0, text.size() / 2), "JSON");
+  std::string bad_node = text;
+  bad_node.replace(bad_node.find("\"left\":[") + 8, 1, "-7,");
+  refused(bad_node, "tree");
+}
+
+TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const auto train = d.rows(false);
+  TrainingOptions o = small_training();
+  const auto plain = train_predictor(ModelKind::kXgb, d, train, o);
+  o.alpha = 0;
+  const auto alpha_zero = train_predictor(ModelKind::kXgbConservative, d, train, o);
+  double worst = 0;
+  for (size_t r : train) {
+    Bounds a, b;
+    plain->predict(d.x[r], &a);
+    alpha_zero->predict(d.x[r], &b);
+    for (int q = 0; q < kQuantities; ++q)
+      worst = std::max(worst, std::abs(a.value[q] - b.value[q]) / (1e-9 + std::abs(a.value[q]) + 1));
+  }
+  EXPECT_LT(worst, 1e-4) << "custom-gradient training with alpha = 0 against XGBoost's squared error";
+  o.alpha = 0.5;
+  o.gamma = 1.5;
+  const auto conservative = train_predictor(ModelKind::kXgbConservative, d, train, o);
+  const SplitErrors e_plain = evaluate_predictor(*plain, d, train);
+  const SplitErrors e_cons = evaluate_predictor(*conservative, d, train);
+  for (int q = 0; q < kQuantities; ++q) {
+    EXPECT_GT(e_cons.quantity[q].conservative_share, e_plain.quantity[q].conservative_share) << quantity_name(q);
+    EXPECT_GT(e_cons.quantity[q].mae, e_plain.quantity[q].mae) << "conservativeness costs accuracy";
+  }
+}
+
+TEST_F(LearningTest, PredictionAllocatesNothing) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  for (ModelKind kind : all_model_kinds()) {
+    const auto model = train_predictor(kind, d, d.rows(false), small_training());
+    Bounds b;
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (size_t r = 0; r < d.x.size(); r += 3) model->predict(d.x[r], &b);
+    g_count_allocations = false;
+    EXPECT_EQ(g_allocations.load(), 0) << to_string(kind);
+    FeatureVector bad = d.x[0];
+    bad[5] = NAN;
+    EXPECT_EQ(model->predict(bad, &b), Status::kInvalidInput);
+  }
+}
+
+TEST_F(LearningTest, EnvelopeLearnsThePeaksAndInterpolatesThePayload) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const EnvelopeModel model = EnvelopeModel::train(d);
+  const EnvelopeData data = envelope_data(d);
+  for (size_t m = 0; m < d.motions.size(); ++m) {
+    if (!d.motions[m].test) continue;
+    Envelope e;
+    ASSERT_EQ(model.predict(d.motions[m].context, &e), Status::kOk);
+    // Cycloidal motions: peak v = 2 D / T, with T affine in the payload.
+    EXPECT_NEAR(e.peak[kPeakVelocity], data.peaks[m][kPeakVelocity], 0.02 * data.peaks[m][kPeakVelocity]);
+    for (int t = 1; t < kEnvelopeTargets; ++t)
+      EXPECT_NEAR(e.peak[t], data.peaks[m][t], 0.03 * data.peaks[m][t]) << envelope_target_name(t);
+  }
+  const std::string path = (dir_ / "envelope.json").string();
+  model.save(path);
+  const EnvelopeModel back = EnvelopeModel::load(path, 0);
+  Envelope a, b;
+  model.predict(d.motions[0].context, &a);
+  back.predict(d.motions[0].context, &b);
+  EXPECT_EQ(a.peak, b.peak);
+  EXPECT_THROW(EnvelopeModel::load(path, 2), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace twin::limiter

@@ -1,0 +1,144 @@
+// The learned Limiter on the twin's own recordings: a small but real version of
+// `twin evaluate` (A1 and A2 grids, the thesis's split) against the issue's
+// targets, and the twin hosting the learned envelope as its Limiter: PTP motions
+// held out of training last within 5 % of the reference Limiter's.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+#include "mujoco_test_env.hpp"
+#include "twin/limiter/envelope.hpp"
+#include "twin/limiter/learned_limiter.hpp"
+#include "twin/limiter/reference_limiter.hpp"
+#include "twin/limiter/training.hpp"
+#include "twin/sim/experiment.hpp"
+#include "twin/sim/ptp.hpp"
+#include "twin/sim/twin.hpp"
+
+namespace twin {
+namespace {
+
+namespace fs = std::filesystem;
+
+class LearnedLimiter : public twin::testing::MujocoTest {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("twin-learned-test-" + std::to_string(::getpid())));
+    const models::RobotDescription& r = robot();
+    std::uint64_t seed = 100;
+    for (int axis : {0, 1})
+      for (const std::string& pose : sim::pose_names())
+        for (double payload : sim::grid_payloads(pose)) {
+          sim::ExperimentSpec spec;
+          spec.joints = {axis};
+          spec.pose = pose;
+          spec.payload_kg = payload;
+          spec.seed = ++seed;
+          char name[64];
+          std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
+          const fs::path file = *dir_ / "data" / models::axis_name(axis) / name;
+          fs::create_directories(file.parent_path());
+          limiter::write_recording(file.string(), sim::run_experiment(r, spec).recording);
+        }
+    for (int axis : {0, 1}) {
+      const std::string path = limiter::envelope_path(models_dir(), axis);
+      fs::create_directories(fs::path(path).parent_path());
+      limiter::EnvelopeModel::train(limiter::build_dataset(data(), axis)).save(path);
+    }
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static const models::RobotDescription& robot() {
+    static const models::RobotDescription r = models::load_default_robot();
+    return r;
+  }
+  static std::string data() { return (*dir_ / "data").string(); }
+  static std::string models_dir() { return (*dir_ / "models").string(); }
+  static fs::path* dir_;
+};
+fs::path* LearnedLimiter::dir_ = nullptr;
+
+TEST_F(LearnedLimiter, XgboostMeetsTheTestSplitTargetsAndNeverLosesToLinear) {
+  const double target_pct[] = {0.5, 0.1, 0.25};  // v, a, j test MAE %, the targets
+  for (int axis : {0, 1}) {
+    const limiter::Dataset d = limiter::build_dataset(data(), axis);
+    const limiter::TrainingOptions options;
+    const auto xgb = limiter::train_predictor(limiter::ModelKind::kXgb, d, d.rows(false), options);
+    const auto linear = limiter::train_predictor(limiter::ModelKind::kLinear, d, d.rows(false), options);
+    const limiter::SplitErrors e = limiter::evaluate_predictor(*xgb, d, d.rows(true));
+    const limiter::SplitErrors l = limiter::evaluate_predictor(*linear, d, d.rows(true));
+    for (int q = 0; q < limiter::kQuantities; ++q) {
+      std::printf("[ measured ] %s %s test MAE: xgb %.4f %% (linear %.4f %%), target <= %.2f %%\n",
+                  models::axis_name(axis), limiter::quantity_name(q), e.quantity[q].mae_pct, l.quantity[q].mae_pct,
+                  target_pct[q]);
+      EXPECT_LE(e.quantity[q].mae_pct, target_pct[q]);
+      EXPECT_LE(e.quantity[q].mae, l.quantity[q].mae * 1.02) << "xgb no worse than linear";
+    }
+  }
+}
+
+// PTP duration (cycles) from start to target under a Limiter.
+int ptp_cycles(const sim::JointVector& start, const sim::JointVector& target, limiter::Limiter& limiter) {
+  sim::PtpMotion motion(start, target, limiter, sim::PtpOptions{});
+  EXPECT_EQ(motion.status(), sim::PtpStatus::kOk) << motion.error();
+  sim::CycleSetpoint setpoint;
+  int cycles = 0;
+  while (motion.step(&setpoint) == sim::PtpStatus::kOk && cycles < 100000) ++cycles;
+  return cycles;
+}
+
+TEST_F(LearnedLimiter, TheTwinHostsTheLearnedEnvelopeWithinFivePercentOfTheReference) {
+  const limiter::EnvelopeSet envelopes = limiter::load_envelope_set(models_dir());
+  // Test payloads only: motions no envelope was trained on.
+  for (int axis : {0, 1})
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : {6.0, 76.0}) {
+        sim::ExperimentSpec spec;
+        spec.joints = {axis};
+        spec.pose = pose;
+        spec.payload_kg = payload;
+        sim::JointVector start, target;
+        sim::validate(robot(), spec, &start, &target);
+        const models::Payload p = models::barbell_payload(payload);
+        sim::Twin twin(robot(), p);
+        limiter::ReferenceLimiter reference(twin.model(), robot());
+        limiter::LearnedLimiter learned(robot(), p, envelopes);
+        for (const auto& [from, to] : {std::pair{start, target}, std::pair{target, start}}) {
+          const int ref = ptp_cycles(from, to, reference);
+          const int ours = ptp_cycles(from, to, learned);
+          const double ratio = static_cast<double>(ours) / ref;
+          std::printf("[ measured ] %s %s %3.0f kg: PTP %d cycles (reference) vs %d (learned), ratio %.4f\n",
+                      models::axis_name(axis), pose.c_str(), payload, ref, ours, ratio);
+          EXPECT_NEAR(ratio, 1.0, 0.05);
+        }
+      }
+}
+
+TEST_F(LearnedLimiter, ChosenByName) {
+  const models::Payload p = models::barbell_payload(76);
+  sim::Twin twin(robot(), p);
+  EXPECT_STREQ(sim::make_limiter("reference", twin.model(), robot(), p)->name(), "reference");
+  EXPECT_STREQ(sim::make_limiter("learned:" + models_dir(), twin.model(), robot(), p)->name(), "learned");
+  for (const std::string bad : {"physics", "learned:", "learned:/nonexistent/folder"}) {
+    try {
+      sim::make_limiter(bad, twin.model(), robot(), p);
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("--limiter", 0), 0u) << e.what();
+    }
+  }
+  // A learned Limiter asked before any motion, or for an axis it has no model of.
+  limiter::LearnedLimiter learned(robot(), p, limiter::load_envelope_set(models_dir()));
+  limiter::Limits limits;
+  EXPECT_EQ(learned.limits({}, &limits), limiter::Status::kOutsideModel);
+  sim::JointVector start{}, target{};
+  target[models::kE1] = 1.0;
+  EXPECT_EQ(learned.begin_motion(start, target), limiter::Status::kOutsideModel);
+}
+
+}  // namespace
+}  // namespace twin
