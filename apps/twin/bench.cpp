@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <unistd.h>
 
 #include "commands.hpp"
@@ -32,6 +33,54 @@ struct BenchMotion {
   models::JointVector target_kuka{90, -60, 60, 90, 60, 90, -2000};
 };
 
+// Training time of every model on the whole train split of each axis, and the
+// latency of one prediction (v, a and j together), timed call by call.
+nlohmann::json bench_learning(const std::string& data, const std::string& joints, int predictions, bool print) {
+  LearningOptions learning;
+  learning.data = data;
+  learning.joints = joints;
+  const std::vector<std::string> dir = learning.data_dirs();
+  nlohmann::json out;
+  std::map<std::string, std::vector<double>> latency_us;
+  for (int axis : parse_joints(joints)) {
+    const limiter::Dataset d = limiter::build_dataset(dir, axis, learning.dataset_options());
+    const std::vector<size_t> rows = d.rows(false);
+    double total = 0;
+    nlohmann::json axis_out;
+    for (limiter::ModelKind kind : limiter::all_model_kinds()) {
+      limiter::TrainingReport report;
+      const auto model = limiter::train_predictor(kind, d, rows, learning.training, &report);
+      total += report.seconds;
+      axis_out[limiter::to_string(kind)]["train_s"] = report.seconds;
+      std::vector<double>& us = latency_us[limiter::to_string(kind)];
+      limiter::Bounds b;
+      for (int k = 0; k < predictions; ++k) {
+        const limiter::FeatureVector& x = d.x[(static_cast<size_t>(k) * 7919) % d.x.size()];
+        const auto t0 = Clock::now();
+        model->predict(x, &b);
+        us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      }
+    }
+    axis_out["train_all_s"] = total;
+    axis_out["rows"] = rows.size();
+    out["train"][models::axis_name(axis)] = axis_out;
+    if (print)
+      std::printf("training on the whole train split of %s (%zu rows): linear %.2f s, rf %.1f s, xgb %.1f s, "
+                  "xgb_conservative %.1f s; all %.1f s\n",
+                  models::axis_name(axis), rows.size(), axis_out["linear"]["train_s"].get<double>(),
+                  axis_out["rf"]["train_s"].get<double>(), axis_out["xgb"]["train_s"].get<double>(),
+                  axis_out["xgb_conservative"]["train_s"].get<double>(), total);
+  }
+  for (const auto& [kind, us] : latency_us) {
+    const Percentiles p = percentiles(us);
+    out["predict_us"][kind] = {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}, {"calls", us.size()}};
+    if (print)
+      std::printf("one prediction (v, a, j), %s: p50 %.2f us  p99 %.2f us  max %.1f us (%zu calls)\n", kind.c_str(),
+                  p.p50, p.p99, p.max, us.size());
+  }
+  return out;
+}
+
 }  // namespace
 
 void register_bench(CLI::App& app) {
@@ -39,15 +88,26 @@ void register_bench(CLI::App& app) {
   struct Options {
     int repeat = 20;
     bool grid = false;
+    bool learning = false;
+    int predictions = 20000;
+    std::string data;
+    std::string joints = "A1,A2,A3,A4,A5,A6,E1";
     bool json = false;
   };
   auto* o = new Options;
   cmd->add_option("--repeat", o->repeat, "runs of the 7-axis PTP")->capture_default_str();
   cmd->add_flag("--grid", o->grid, "also time `record-grid` for all 7 axes (about a minute)");
+  cmd->add_flag("--learning", o->learning,
+                "also time training every model on the whole grid of each axis, and single predictions");
+  cmd->add_option("--predictions", o->predictions, "timed single predictions per model (--learning)")
+      ->capture_default_str();
+  cmd->add_option("--data", o->data, "recordings for --learning (default: the thesis grid, recorded on first use)");
+  cmd->add_option("--joint", o->joints, "axes for --learning")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("bench", [&] {
       if (o->repeat < 1) throw std::invalid_argument("--repeat: expected >= 1");
+      if (o->predictions < 1) throw std::invalid_argument("--predictions: expected >= 1");
       const models::RobotDescription robot = models::load_default_robot();
       const BenchMotion motion;
       sim::JointVector start, target;
@@ -112,6 +172,7 @@ void register_bench(CLI::App& app) {
         summary["grid_wall_s"] = wall;
         if (!o->json) std::printf("record-grid, all 7 axes (238 experiments): %.1f s wall\n", wall);
       }
+      if (o->learning) summary["learning"] = bench_learning(o->data, o->joints, o->predictions, !o->json);
       if (o->json) std::cout << summary.dump() << std::endl;
     });
   });

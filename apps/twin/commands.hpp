@@ -23,13 +23,16 @@ void register_bench(CLI::App& app);
 void register_model(CLI::App& app);
 void register_learning(CLI::App& app);  // derive, train, evaluate
 
-// The thesis's grid (table 2-7) for `joints`, recorded into DIR/<AXIS>/ by `jobs`
-// threads; files already there are kept (resumable). Progress on stderr.
+// The thesis's grid (table 2-7) for `joints`, or the extended set (see
+// record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there
+// are kept (resumable). Progress on stderr.
 struct GridSummary {
   size_t experiments = 0, recorded = 0;
   double wall_s = 0;
 };
-GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs);
+enum class GridKind { kThesis, kExtended };
+GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs,
+                        GridKind kind = GridKind::kThesis);
 
 // Commands run inside CLI11 callbacks; they report their status here.
 int exit_code();
@@ -77,8 +80,9 @@ struct LearningOptions {
   limiter::TrainingOptions training;
   bool no_transform = false;
 
-  // The recordings folder (recording the default grid where files are missing).
-  std::string data_dir() const;
+  // The recordings folders (recording the default grid where files are missing).
+  std::vector<std::string> data_dirs() const;
+  std::string data_label() const;
   limiter::DatasetOptions dataset_options() const;
   // The saved model if it was trained on this dataset with these options, else null.
   std::unique_ptr<limiter::BoundsPredictor> fresh_model(limiter::ModelKind kind, const limiter::Dataset& dataset) const;

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kDefaultData = "data/grid";
-constexpr const char* kDefaultModels = "data/models";
+constexpr const char* kDefaultExtended = "data/extended";
 
 std::vector<limiter::ModelKind> parse_models(const std::string& text) {
   std::vector<limiter::ModelKind> kinds;
@@ -37,7 +37,8 @@ std::vector<limiter::ModelKind> parse_models(const std::string& text) {
 }  // namespace
 
 void add_learning_options(CLI::App* cmd, LearningOptions* o) {
-  cmd->add_option("--data", o->data, "recordings folder, DIR/<AXIS>/*.csv (default: the thesis grid, recorded on first use)");
+  cmd->add_option("--data", o->data,
+                  "recordings folders, DIR/<AXIS>/*.csv, comma-separated (default: the thesis grid, recorded on first use)");
   cmd->add_option("--model", o->model, "model folder, DIR/<model>/<AXIS>.json")->capture_default_str();
   cmd->add_option("--joint", o->joints, "axes")->capture_default_str();
   cmd->add_option("--models", o->models, "linear, rf, xgb, xgb_conservative (a list)")->capture_default_str();
@@ -51,15 +52,24 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_flag("--no-payload-transform", o->no_transform, "predict v, a, j instead of v * n_pw (eq. 3-2)");
 }
 
-std::string LearningOptions::data_dir() const {
+std::vector<std::string> LearningOptions::data_dirs() const {
   if (!data.empty()) {
-    if (!fs::is_directory(data)) throw std::invalid_argument("--data: " + data + " is not a folder");
-    return data;
+    std::vector<std::string> dirs;
+    std::stringstream in(data);
+    std::string dir;
+    while (std::getline(in, dir, ',')) {
+      if (!fs::is_directory(dir)) throw std::invalid_argument("--data: " + dir + " is not a folder");
+      dirs.push_back(dir);
+    }
+    if (dirs.empty()) throw std::invalid_argument("--data: expected a folder");
+    return dirs;
   }
   // The default dataset is recorded where missing (resumable, so a broken run heals).
   record_grid(kDefaultData, parse_joints(joints), 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-  return kDefaultData;
+  return {kDefaultData};
 }
+
+std::string LearningOptions::data_label() const { return data.empty() ? kDefaultData : data; }
 
 limiter::DatasetOptions LearningOptions::dataset_options() const {
   limiter::DatasetOptions d;
@@ -275,8 +285,8 @@ void register_learning(CLI::App& app) {
       guarded("train", [&] {
         if (*folds == 1 || *folds < 0) throw std::invalid_argument("--cv: expected 0 (off) or k >= 2, got " + std::to_string(*folds));
         const std::vector<limiter::ModelKind> kinds = parse_models(o->models);
-        const std::string data = o->data_dir();
-        nlohmann::json out = {{"data", data}, {"model", o->model}, {"axes", nlohmann::json::object()}};
+        const std::vector<std::string> data = o->data_dirs();
+        nlohmann::json out = {{"data", o->data_label()}, {"model", o->model}, {"axes", nlohmann::json::object()}};
         for (int axis : parse_joints(o->joints)) {
           const limiter::Dataset d = limiter::build_dataset(data, axis, o->dataset_options());
           nlohmann::json axis_out = {{"dataset_hash", d.hash}, {"rows", d.x.size()}, {"motions", d.motions.size()}};
@@ -320,7 +330,7 @@ void register_learning(CLI::App& app) {
     cmd->callback([o, json, predictions] {
       guarded("evaluate", [&] {
         const std::vector<limiter::ModelKind> kinds = parse_models(o->models);
-        const std::string data = o->data_dir();
+        const std::vector<std::string> data = o->data_dirs();
         nlohmann::json out = {{"models", nlohmann::json::object()}};
         for (int axis : parse_joints(o->joints)) {
           const limiter::Dataset d = limiter::build_dataset(data, axis, o->dataset_options());
@@ -348,6 +358,72 @@ void register_learning(CLI::App& app) {
         else
           std::printf("\nErrors in bound units (the payload transform undone); %% of the largest |value| of that "
                       "quantity in the split; conservative = share of test predictions with zhat^2 <= z^2.\n");
+      });
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand(
+        "coverage", "the thesis's dataset against the extended one, on held-out states a planner visits");
+    struct Options {
+      std::string grid, extended, joints = "A1,A2,A3,A4,A5,A6,E1";
+      limiter::TrainingOptions training;
+      bool json = false;
+    };
+    auto* o = new Options;
+    cmd->add_option("--grid", o->grid, "the thesis grid (default: recorded on first use)");
+    cmd->add_option("--extended", o->extended, "the extended set (default: recorded on first use)");
+    cmd->add_option("--joint", o->joints, "axes")->capture_default_str();
+    cmd->add_option("--rounds", o->training.xgb_rounds, "boosting rounds")->capture_default_str();
+    cmd->add_flag("--json", o->json, "print one JSON line");
+    cmd->callback([o] {
+      guarded("coverage", [&] {
+        const std::vector<int> axes = parse_joints(o->joints);
+        const int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        auto folder = [&](const std::string& given, const char* fallback, GridKind kind, const char* option) {
+          if (!given.empty()) {
+            if (!fs::is_directory(given)) throw std::invalid_argument(std::string(option) + ": " + given + " is not a folder");
+            return given;
+          }
+          record_grid(fallback, axes, 1, jobs, kind);
+          return std::string(fallback);
+        };
+        const std::string grid = folder(o->grid, kDefaultData, GridKind::kThesis, "--grid");
+        const std::string extended = folder(o->extended, kDefaultExtended, GridKind::kExtended, "--extended");
+        nlohmann::json out = {{"grid", grid}, {"extended", extended}, {"axes", nlohmann::json::object()}};
+        if (!o->json)
+          std::printf("Held out of all training: the extended set's 6 and 76 kg motions (50 %% speed, mid-range "
+                      "starts). MAE %% of the largest |value| in that split.\n");
+        for (int axis : axes) {
+          const limiter::Dataset thesis = limiter::build_dataset(grid, axis);
+          const limiter::Dataset both = limiter::build_dataset(std::vector<std::string>{grid, extended}, axis);
+          const limiter::Dataset off = limiter::build_dataset(extended, axis);
+          const std::vector<size_t> held_out = off.rows(true);
+          nlohmann::json& a = out["axes"][models::axis_name(axis)];
+          for (const auto& [label, d] : {std::pair<const char*, const limiter::Dataset*>{"thesis", &thesis},
+                                         std::pair<const char*, const limiter::Dataset*>{"extended", &both}}) {
+            const auto xgb = limiter::train_predictor(limiter::ModelKind::kXgb, *d, d->rows(false), o->training);
+            const limiter::SplitErrors off_profile = limiter::evaluate_predictor(*xgb, off, held_out);
+            const limiter::SplitErrors on_profile = limiter::evaluate_predictor(*xgb, thesis, thesis.rows(true));
+            for (int q = 0; q < limiter::kQuantities; ++q) {
+              a[label]["xgb_off_profile_mae_pct"][limiter::quantity_name(q)] = off_profile.quantity[q].mae_pct;
+              a[label]["xgb_grid_test_mae_pct"][limiter::quantity_name(q)] = on_profile.quantity[q].mae_pct;
+            }
+            const limiter::EnvelopeModel envelope = limiter::EnvelopeModel::train(*d);
+            a[label]["envelope_off_profile"] = envelope_errors(envelope, off, limiter::envelope_data(off), true);
+            if (!o->json) {
+              const auto& e = a[label]["envelope_off_profile"];
+              std::printf("%s, trained on the %-8s set: next-sample xgb MAE %% v %.4f a %.4f j %.4f (grid test: v %.4f "
+                          "a %.4f j %.4f); envelope MAE %% v %.3f a %.3f/%.3f j %.3f\n",
+                          models::axis_name(axis), label, off_profile.quantity[0].mae_pct,
+                          off_profile.quantity[1].mae_pct, off_profile.quantity[2].mae_pct,
+                          on_profile.quantity[0].mae_pct, on_profile.quantity[1].mae_pct,
+                          on_profile.quantity[2].mae_pct, e["v"]["mae_pct"].get<double>(),
+                          e["a_accel"]["mae_pct"].get<double>(), e["a_brake"]["mae_pct"].get<double>(),
+                          e["j"]["mae_pct"].get<double>());
+            }
+          }
+        }
+        if (o->json) std::cout << out.dump() << std::endl;
       });
     });
   }

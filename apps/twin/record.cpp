@@ -116,26 +116,52 @@ void print_human(const nlohmann::json& s) {
 }
 
 struct GridJob {
-  int joint;
-  std::string pose;
-  double payload;
+  sim::ExperimentSpec spec;
   std::string file;
-  std::uint64_t seed;
 };
 
-std::vector<GridJob> grid_jobs(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed) {
+// The thesis's grid (table 2-7), or the extended set that covers states a planner
+// visits and the 100 % profiles of the grid never do: 50 % speed over the pose's
+// range, and 100 % motions started and ended mid-range (the middle half of it).
+std::vector<GridJob> grid_jobs(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed,
+                               GridKind kind) {
   std::vector<GridJob> jobs;
   std::uint64_t index = 0;
+  static const std::vector<double> extended_payloads = {0, 6, 36, 76, 126, 176};
   for (int joint = 0; joint < models::kAxes; ++joint)
-    for (const std::string& pose : sim::pose_names())
-      for (double payload : sim::grid_payloads(pose)) {
-        ++index;  // seeds follow the whole grid's order, whichever subset runs
-        if (std::find(joints.begin(), joints.end(), joint) == joints.end()) continue;
-        char name[64];
-        std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
-        jobs.push_back({joint, pose, payload, (fs::path(dir) / models::axis_name(joint) / name).string(),
-                        seed + index});
+    for (const std::string& pose : sim::pose_names()) {
+      const sim::PoseDefinition* definition = sim::find_pose(joint, pose);
+      const double from = definition->position[joint], to = definition->target;
+      struct Variant {
+        const char* suffix;
+        double speed;
+        std::vector<double> start, target;
+      };
+      std::vector<Variant> variants;
+      if (kind == GridKind::kThesis) variants.push_back({"", 100, {}, {}});
+      else {
+        variants.push_back({"_s050", 50, {}, {}});
+        variants.push_back({"_mid", 100, {from + 0.25 * (to - from)}, {from + 0.75 * (to - from)}});
       }
+      const std::vector<double>& payloads = kind == GridKind::kThesis ? sim::grid_payloads(pose) : extended_payloads;
+      for (const Variant& variant : variants)
+        for (double payload : payloads) {
+          ++index;  // seeds follow the whole grid's order, whichever subset runs
+          if (std::find(joints.begin(), joints.end(), joint) == joints.end()) continue;
+          char name[64];
+          std::snprintf(name, sizeof name, "%s_%03.0fkg%s.csv", pose.c_str(), payload, variant.suffix);
+          GridJob job;
+          job.spec.joints = {joint};
+          job.spec.pose = pose;
+          job.spec.payload_kg = payload;
+          job.spec.speed_percent = variant.speed;
+          job.spec.start_kuka = variant.start;
+          job.spec.target_kuka = variant.target;
+          job.spec.seed = seed + index + (kind == GridKind::kThesis ? 0 : 1000000);
+          job.file = (fs::path(dir) / models::axis_name(joint) / name).string();
+          jobs.push_back(job);
+        }
+    }
   return jobs;
 }
 
@@ -149,10 +175,11 @@ void progress_bar(size_t done, size_t total, double seconds) {
 
 }  // namespace
 
-GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs_wanted) {
+GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs_wanted,
+                        GridKind kind) {
   if (jobs_wanted < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(jobs_wanted));
   const models::RobotDescription robot = models::load_default_robot();
-  const std::vector<GridJob> jobs = grid_jobs(dir, joints, seed);
+  const std::vector<GridJob> jobs = grid_jobs(dir, joints, seed, kind);
   std::atomic<size_t> next{0}, done{0}, recorded{0};
   std::mutex report;
   std::string first_error;
@@ -164,12 +191,7 @@ GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, 
       // Resumable: a file exists only once complete (written then renamed).
       if (!fs::exists(job.file)) {
         try {
-          sim::ExperimentSpec spec;
-          spec.joints = {job.joint};
-          spec.pose = job.pose;
-          spec.payload_kg = job.payload;
-          spec.seed = job.seed;
-          record_one(robot, spec, job.file);
+          record_one(robot, job.spec, job.file);
           ++recorded;
         } catch (const std::exception& e) {
           std::lock_guard<std::mutex> lock(report);
@@ -213,6 +235,7 @@ void register_record_grid(CLI::App& app) {
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
     std::uint64_t seed = 1;
     int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    bool extended = false;
     bool json = false;
   };
   auto* o = new Options;
@@ -221,10 +244,13 @@ void register_record_grid(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "base seed (each file gets its own, from its place in the grid)")
       ->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "parallel workers")->capture_default_str();
+  cmd->add_flag("--extended", o->extended,
+                "record the extended set instead: 50 % speed, and mid-range starts (states planners visit)");
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("record-grid", [&] {
-      const GridSummary g = record_grid(o->out, parse_joints(o->joints), o->seed, o->jobs);
+      const GridSummary g = record_grid(o->out, parse_joints(o->joints), o->seed, o->jobs,
+                                        o->extended ? GridKind::kExtended : GridKind::kThesis);
       const nlohmann::json summary = {{"dir", o->out}, {"experiments", g.experiments}, {"recorded", g.recorded},
                                       {"skipped_existing", g.experiments - g.recorded}, {"wall_s", g.wall_s},
                                       {"jobs", o->jobs}};

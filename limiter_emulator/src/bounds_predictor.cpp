@@ -48,7 +48,9 @@ class LinearPredictor final : public BoundsPredictor {
 class ForestPredictor final : public BoundsPredictor {
  public:
   ForestPredictor(ModelInfo info, const LinearParameters& base, std::array<TreeEnsemble, kQuantities> forests)
-      : BoundsPredictor(std::move(info)), base_(base), forests_(std::move(forests)) {}
+      : BoundsPredictor(std::move(info)), base_(base), forests_(std::move(forests)) {
+    for (TreeEnsemble& t : forests_) t.pack();
+  }
 
   Status predict_transformed(const FeatureVector& x, std::array<double, kQuantities>* out) const override {
     predict_linear(base_, x, out);
@@ -130,15 +132,22 @@ ModelKind model_kind_from_string(const std::string& name) {
   throw std::invalid_argument("unknown model \"" + name + "\" (expected linear, rf, xgb or xgb_conservative)");
 }
 
+void TreeEnsemble::pack() {
+  packed_.resize(feature.size());
+  for (size_t k = 0; k < feature.size(); ++k) packed_[k] = {feature[k], threshold_or_value[k], left[k], right[k]};
+}
+
 float TreeEnsemble::evaluate(const float* x) const {
   float sum = base_score;
+  const Node* nodes = packed_.data();
   for (int node : root) {
-    while (feature[node] >= 0) {
-      const float value = x[feature[node]];
-      node = std::isnan(value) ? (default_left[node] ? left[node] : right[node])
-                               : (value < threshold_or_value[node] ? left[node] : right[node]);
+    while (nodes[node].feature >= 0) {
+      const Node& n = nodes[node];
+      const float value = x[n.feature];
+      node = std::isnan(value) ? (default_left[node] ? n.left : n.right)
+                               : (value < n.threshold_or_value ? n.left : n.right);
     }
-    sum += threshold_or_value[node];
+    sum += nodes[node].threshold_or_value;
   }
   return sum;
 }

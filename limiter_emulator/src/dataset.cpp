@@ -30,8 +30,10 @@ std::vector<double> column(const Recording& r, int axis) {
 }
 
 // Recordings hold one moving axis: any other axis travelling more than this is a
-// mixed recording (encoder noise is 1e-5 deg, a servo's following error 0.02 deg).
-constexpr double kStillTolerance = 0.05;
+// mixed recording. Encoder noise is 1e-5 deg and a held axis's following error
+// 0.02 deg, but a heavily loaded A2 yields up to 0.16 deg while A3 swings 176 kg
+// (the extended set's A3 conf1 mid-range motion); a deliberate motion is degrees.
+constexpr double kStillTolerance = 0.5;
 
 void check_recording(const Recording& r, const std::string& file, int axis, const DatasetOptions& options) {
   const std::string name = models::axis_name(axis);
@@ -62,7 +64,7 @@ std::vector<std::string> feature_names(int axis) {
   std::vector<std::string> names = {"payload_kg", "start", "distance", "progress", "v", "a", "j"};
   for (int other = 0; other < models::kAxes; ++other)
     if (other != axis) names.push_back(std::string("q_") + models::axis_name(other));
-  for (const char* n : {"inertia_x", "inertia_y", "inertia_z", "com_x", "com_y", "com_z", "to_go", "stop_decel", "j_previous"})
+  for (const char* n : {"inertia_x", "inertia_y", "inertia_z", "com_x", "com_y", "com_z", "to_go", "stop_decel", "j_previous", "speed"})
     names.push_back(n);
   return names;
 }
@@ -94,6 +96,7 @@ void make_features(const MotionContext& c, bool payload_transform, const AxisSta
   // Capped where the target is (nearly) reached: the value only has to rank states.
   x[f++] = std::min(v * v / (2 * std::abs(to_go) + 1e-9), 1e5);
   x[f++] = state.j_previous * n;
+  x[f++] = c.speed;
 }
 
 bool DatasetOptions::IsValid(std::string* why) const {
@@ -171,6 +174,7 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
     c.pose_kuka = r.position_kuka[first];
     c.tool_inertia = r.meta.tool_inertia;
     c.tool_com = r.meta.tool_com_m;
+    c.speed = r.meta.speed_percent / 100.0;
     if (std::abs(c.distance) < 1e-3) continue;  // a wobble, not a motion
     motion.begin = d->x.size();
     const double factor = target_factor(c.payload_kg, c.distance, o.payload_transform);
@@ -190,36 +194,44 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
 }  // namespace
 
 Dataset build_dataset(const std::string& dir, int axis, const DatasetOptions& options) {
+  return build_dataset(std::vector<std::string>{dir}, axis, options);
+}
+
+Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const DatasetOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument("dataset options: " + why);
   if (axis < 0 || axis >= models::kAxes)
     throw std::invalid_argument("dataset: expected an axis 0.." + std::to_string(models::kAxes - 1) + ", got " +
                                 std::to_string(axis));
-  const fs::path folder = fs::path(dir) / models::axis_name(axis);
-  std::vector<std::string> files;
-  if (fs::is_directory(folder))
-    for (const auto& entry : fs::directory_iterator(folder))
-      if (entry.is_regular_file() && entry.path().extension() == ".csv") files.push_back(entry.path().string());
-  std::sort(files.begin(), files.end());
-  if (files.empty()) throw std::runtime_error(folder.string() + ": no recordings (*.csv) of " + models::axis_name(axis));
-
   Dataset d;
   d.axis = axis;
   d.options = options;
   d.feature_names = feature_names(axis);
   std::ostringstream key;
-  key << "dataset 1 axis " << axis << " transform " << options.payload_transform << " order "
+  key << "dataset 2 axis " << axis << " transform " << options.payload_transform << " order "
       << options.derivation.order << " cutoff " << options.derivation.cutoff_hz << " diff "
       << static_cast<int>(options.derivation.difference) << " moving " << options.moving_share << " test";
   for (double p : options.test_payloads) key << ' ' << p;
-  for (const std::string& file : files) {
-    const Recording r = read_recording(file);
-    check_recording(r, file, axis, options);
-    key << '\n' << fs::path(file).filename().string() << ' ' << models::hash_text(read_bytes(file));
-    add_motions(&d, r, file);
+  for (const std::string& dir : dirs) {
+    const fs::path folder = fs::path(dir) / models::axis_name(axis);
+    std::vector<std::string> files;
+    if (fs::is_directory(folder))
+      for (const auto& entry : fs::directory_iterator(folder))
+        if (entry.is_regular_file() && entry.path().extension() == ".csv") files.push_back(entry.path().string());
+    std::sort(files.begin(), files.end());
+    if (files.empty())
+      throw std::runtime_error(folder.string() + ": no recordings (*.csv) of " + models::axis_name(axis));
+    key << "\nfolder";
+    for (const std::string& file : files) {
+      const Recording r = read_recording(file);
+      check_recording(r, file, axis, options);
+      key << '\n' << fs::path(file).filename().string() << ' ' << models::hash_text(read_bytes(file));
+      add_motions(&d, r, file);
+    }
   }
   d.hash = models::hash_text(key.str());
-  if (d.rows(false).empty()) throw std::runtime_error(folder.string() + ": no motion in the train split");
+  if (d.rows(false).empty()) throw std::runtime_error("dataset of " + std::string(models::axis_name(axis)) +
+                                                      ": no motion in the train split");
   return d;
 }
 

@@ -59,8 +59,10 @@ EnvelopeData envelope_data(const Dataset& d) {
   EnvelopeData e;
   for (const DatasetMotion& m : d.motions) {
     // Rows hold value * factor; dividing by n_pw alone leaves the direction frame
-    // (positive towards the target).
-    const double n = d.options.payload_transform ? normalized_payload(m.payload_kg) : 1.0;
+    // (positive towards the target). A program at speed level p runs under limits
+    // scaled by p (the twin's controller, sim/ptp.hpp), so its peaks / p are the
+    // 100 % envelope's.
+    const double n = (d.options.payload_transform ? normalized_payload(m.payload_kg) : 1.0) * m.context.speed;
     std::array<std::vector<double>, kEnvelopeTargets> series;
     for (size_t r = m.begin; r < m.end; ++r) {
       series[kPeakVelocity].push_back(d.y[r][kVelocity] / n);

@@ -160,6 +160,7 @@ std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, c
       set(b.handle, "colsample_bynode", number(o.rf_colsample));
       set(b.handle, "eta", "1");
       set(b.handle, "lambda", "0");
+      set(b.handle, "min_child_weight", std::to_string(o.rf_min_rows));
     } else {
       set(b.handle, "max_depth", std::to_string(o.xgb_depth));
       set(b.handle, "eta", number(o.xgb_eta));
@@ -214,6 +215,7 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (rf_depth < 1) return fail("rf_depth: expected >= 1, got " + std::to_string(rf_depth));
   if (!(rf_subsample > 0 && rf_subsample <= 1)) return fail("rf_subsample: expected 0 < share <= 1");
   if (!(rf_colsample > 0 && rf_colsample <= 1)) return fail("rf_colsample: expected 0 < share <= 1");
+  if (rf_min_rows < 1) return fail("rf_min_rows: expected >= 1, got " + std::to_string(rf_min_rows));
   if (xgb_rounds < 1) return fail("xgb_rounds: expected >= 1, got " + std::to_string(xgb_rounds));
   if (xgb_depth < 1) return fail("xgb_depth: expected >= 1, got " + std::to_string(xgb_depth));
   if (!(xgb_eta > 0 && xgb_eta <= 1)) return fail("xgb_eta: expected 0 < eta <= 1");
@@ -229,7 +231,7 @@ std::string TrainingOptions::describe(ModelKind kind) const {
     case ModelKind::kLinear: s << "least squares, minimum norm"; break;
     case ModelKind::kRandomForest:
       s << "trees " << rf_trees << " depth " << rf_depth << " subsample " << rf_subsample << " colsample "
-        << rf_colsample << " seed " << seed;
+        << rf_colsample << " min rows " << rf_min_rows << " seed " << seed;
       break;
     case ModelKind::kXgb:
     case ModelKind::kXgbConservative:

@@ -86,7 +86,19 @@ struct TreeEnsemble {
   std::vector<unsigned char> default_left;
   float base_score = 0;
   // Sum over trees in float, as XGBoost accumulates. x holds kFeatures floats.
+  // Call pack() once after filling the arrays.
   float evaluate(const float* x) const;
+  // The same nodes in one 16-byte record each, so a step down a tree touches one
+  // cache line instead of five arrays.
+  void pack();
+
+ private:
+  struct Node {
+    int feature;
+    float threshold_or_value;
+    int left, right;
+  };
+  std::vector<Node> packed_;
 };
 // The trees' output times target_scale adds to the linear base's prediction.
 std::unique_ptr<BoundsPredictor> make_forest_predictor(ModelInfo info, const LinearParameters& base,

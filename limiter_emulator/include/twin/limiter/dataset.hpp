@@ -32,10 +32,11 @@ const char* quantity_name(int quantity);  // "v", "a", "j"
 
 // Table 3-2, in this order: payload, start, travelled distance, progress, v, a, j,
 // the six other axes' positions, tool inertia x/y/z (eq. 2-1), tool CoM x/y/z;
-// then three of ours: the distance still to go (towards +) and the deceleration that
-// would stop there, v^2 / (2 |to go|), which tell when braking begins; and the
-// jerk one sample earlier, whose trend the next jerk continues.
-constexpr int kFeatures = 22;
+// then four of ours: the distance still to go (towards +) and the deceleration that
+// would stop there, v^2 / (2 |to go|), which tell when braking begins; the jerk
+// one sample earlier, whose trend the next jerk continues; and the program's
+// speed level (1 = 100 %), constant on the thesis's grid.
+constexpr int kFeatures = 23;
 constexpr int kStateFeature = 4;  // index of v; a and j follow
 using FeatureVector = std::array<double, kFeatures>;
 // The names for a dataset of `axis` (e.g. "q_A2" for the other axes).
@@ -55,6 +56,7 @@ struct MotionContext {
   models::JointVector pose_kuka{};  // all axes; the moving axis's entry is unused
   Eigen::Vector3d tool_inertia = Eigen::Vector3d::Zero();
   Eigen::Vector3d tool_com = Eigen::Vector3d::Zero();
+  double speed = 1;  // the program's speed level, fraction
 };
 
 // The moving axis's state at sample k (KUKA units), and its jerk at k - 1.
@@ -107,5 +109,7 @@ struct Dataset {
 // sample time than options.dt_s, a recording of another axis, a second axis that
 // moves, or a folder without recordings.
 Dataset build_dataset(const std::string& dir, int axis, const DatasetOptions& options = {});
+// The same over several folders (e.g. the thesis grid and the extended set).
+Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const DatasetOptions& options = {});
 
 }  // namespace twin::limiter

@@ -39,6 +39,10 @@ struct TrainingOptions {
   int rf_depth = 25;
   double rf_subsample = 0.632;  // the share of distinct rows in a bootstrap sample
   double rf_colsample = 0.8;
+  // Rows a leaf needs (XGBoost's min_child_weight, the hessian being 1 per row):
+  // at 1, depth-25 trees split the residual's noise down to single samples, grow
+  // to ~50k nodes each and double the prediction time for no accuracy.
+  int rf_min_rows = 5;
   // Boosted trees.
   int xgb_rounds = 400;
   int xgb_depth = 10;
