@@ -45,6 +45,9 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--alpha", o->training.alpha, "alpha of the conservative objective, eq. 3-3")->capture_default_str();
   cmd->add_option("--gamma", o->training.gamma, "gamma of the conservative objective, eq. 3-3")->capture_default_str();
   cmd->add_option("--rounds", o->training.xgb_rounds, "boosting rounds (xgb, xgb_conservative)")->capture_default_str();
+  cmd->add_option("--calibrate-share", o->training.calibrate_share,
+                  "xgb_conservative: share of cross-validated predictions made conservative by a margin (0 = off)")
+      ->capture_default_str();
   cmd->add_option("--depth", o->training.xgb_depth, "tree depth (xgb, xgb_conservative)")->capture_default_str();
   cmd->add_option("--eta", o->training.xgb_eta, "learning rate (xgb, xgb_conservative)")->capture_default_str();
   cmd->add_option("--seed", o->training.seed, "training seed (row and column sampling)")->capture_default_str();

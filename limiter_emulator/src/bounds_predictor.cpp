@@ -56,8 +56,11 @@ class ForestPredictor final : public BoundsPredictor {
     predict_linear(base_, x, out);
     std::array<float, kFeatures> xf;
     for (int f = 0; f < kFeatures; ++f) xf[f] = static_cast<float>(x[f]);
-    for (int q = 0; q < kQuantities; ++q)
-      (*out)[q] += static_cast<double>(forests_[q].evaluate(xf.data())) * info_.target_scale[q];
+    for (int q = 0; q < kQuantities; ++q) {
+      double& z = (*out)[q];
+      z += static_cast<double>(forests_[q].evaluate(xf.data())) * info_.target_scale[q];
+      z = std::copysign(std::max(0.0, std::abs(z) - info_.margin[q]), z);
+    }
     return Status::kOk;
   }
 
@@ -190,6 +193,7 @@ void save_predictor(const std::string& path, const BoundsPredictor& predictor) {
                     {"target_scale", i.target_scale},
                     {"alpha", i.alpha},
                     {"gamma", i.gamma},
+                    {"margin", i.margin},
                     {"dataset_hash", i.dataset_hash},
                     {"training", i.training},
                     {"model", json::parse(predictor.parameters_json())}};
@@ -225,6 +229,9 @@ std::unique_ptr<BoundsPredictor> load_predictor(const std::string& path, int exp
     info.target_scale = doc.at("target_scale").get<std::array<double, kQuantities>>();
     info.alpha = doc.at("alpha").get<double>();
     info.gamma = doc.at("gamma").get<double>();
+    info.margin = doc.value("margin", std::array<double, kQuantities>{});
+    for (double m : info.margin)
+      if (!(m >= 0)) bad_file(path, "margin: expected >= 0");
     info.dataset_hash = doc.at("dataset_hash").get<std::string>();
     info.training = doc.value("training", std::string());
     const json& m = doc.at("model");

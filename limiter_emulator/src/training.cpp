@@ -2,6 +2,7 @@
 
 #include <xgboost/c_api.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -194,6 +195,39 @@ std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, c
   return make_forest_predictor(std::move(info), base, std::move(forests));
 }
 
+// The margin of ModelInfo: per quantity, the calibrate_share quantile over
+// held-out rows of max(0, |zhat| - |z|), the reduction that makes that row
+// conservative. Folds split the rows by motion (rows of a motion are correlated).
+std::array<double, kQuantities> calibrate_margin(const Dataset& d, const std::vector<size_t>& rows,
+                                                 const TrainingOptions& o) {
+  std::vector<int> motion_of(d.x.size(), -1);
+  for (size_t m = 0; m < d.motions.size(); ++m)
+    for (size_t r = d.motions[m].begin; r < d.motions[m].end; ++r) motion_of[r] = static_cast<int>(m);
+  TrainingOptions plain = o;
+  plain.calibrate_share = 0;
+  std::array<std::vector<double>, kQuantities> needed;
+  for (int f = 0; f < o.calibrate_folds; ++f) {
+    std::vector<size_t> fit, held_out;
+    for (size_t r : rows) (motion_of[r] % o.calibrate_folds == f ? held_out : fit).push_back(r);
+    if (fit.empty() || held_out.empty()) continue;
+    ModelInfo info = base_info(ModelKind::kXgbConservative, d, fit, plain);
+    const auto model = train_trees(std::move(info), d, fit, plain, nullptr);
+    for (size_t r : held_out) {
+      std::array<double, kQuantities> z;
+      model->predict_transformed(d.x[r], &z);
+      for (int q = 0; q < kQuantities; ++q) needed[q].push_back(std::max(0.0, std::abs(z[q]) - std::abs(d.y[r][q])));
+    }
+  }
+  std::array<double, kQuantities> margin{};
+  for (int q = 0; q < kQuantities; ++q) {
+    if (needed[q].empty()) continue;
+    const size_t k = std::min(needed[q].size() - 1, static_cast<size_t>(std::ceil(o.calibrate_share * needed[q].size())));
+    std::nth_element(needed[q].begin(), needed[q].begin() + k, needed[q].end());
+    margin[q] = needed[q][k];
+  }
+  return margin;
+}
+
 }  // namespace
 
 double ConservativeLoss::value(double zhat, double z) const {
@@ -222,6 +256,8 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (!(alpha >= 0 && std::isfinite(alpha))) return fail("alpha: expected >= 0, got " + number(alpha));
   if (!(gamma >= 0 && gamma <= 50)) return fail("gamma: expected 0..50, got " + number(gamma));
   if (threads < 0) return fail("threads: expected >= 0 (0 = all cores)");
+  if (!(calibrate_share >= 0 && calibrate_share < 1)) return fail("calibrate_share: expected 0 (off) .. < 1");
+  if (calibrate_share > 0 && calibrate_folds < 2) return fail("calibrate_folds: expected >= 2");
   return true;
 }
 
@@ -236,7 +272,9 @@ std::string TrainingOptions::describe(ModelKind kind) const {
     case ModelKind::kXgb:
     case ModelKind::kXgbConservative:
       s << "rounds " << xgb_rounds << " depth " << xgb_depth << " eta " << xgb_eta << " seed " << seed;
-      if (kind == ModelKind::kXgbConservative) s << " alpha " << alpha << " gamma " << gamma;
+      if (kind == ModelKind::kXgbConservative)
+        s << " alpha " << alpha << " gamma " << gamma << " calibrated share " << calibrate_share << " folds "
+          << calibrate_folds;
       break;
   }
   return s.str();
@@ -254,6 +292,8 @@ std::unique_ptr<BoundsPredictor> train_predictor(ModelKind kind, const Dataset& 
                                   std::to_string(dataset.x.size()));
   const auto t0 = std::chrono::steady_clock::now();
   ModelInfo info = base_info(kind, dataset, rows, options);
+  if (kind == ModelKind::kXgbConservative && options.calibrate_share > 0)
+    info.margin = calibrate_margin(dataset, rows, options);
   std::unique_ptr<BoundsPredictor> model =
       kind == ModelKind::kLinear ? make_linear_predictor(std::move(info), fit_linear(dataset, rows))
                                  : train_trees(std::move(info), dataset, rows, options, report);

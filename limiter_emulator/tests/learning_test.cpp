@@ -252,6 +252,7 @@ TrainingOptions small_training() {
   o.xgb_rounds = 60;
   o.xgb_depth = 6;
   o.threads = 2;
+  o.calibrate_share = 0;  // the margin has its own test
   return o;
 }
 
@@ -331,6 +332,7 @@ TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative)
   TrainingOptions o = small_training();
   const auto plain = train_predictor(ModelKind::kXgb, d, train, o);
   o.alpha = 0;
+  o.calibrate_share = 0;
   const auto alpha_zero = train_predictor(ModelKind::kXgbConservative, d, train, o);
   double worst = 0;
   for (size_t r : train) {
@@ -349,6 +351,29 @@ TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative)
   for (int q = 0; q < kQuantities; ++q) {
     EXPECT_GT(e_cons.quantity[q].conservative_share, e_plain.quantity[q].conservative_share) << quantity_name(q);
     EXPECT_GT(e_cons.quantity[q].mae, e_plain.quantity[q].mae) << "conservativeness costs accuracy";
+  }
+}
+
+TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservative) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const auto train = d.rows(false);
+  TrainingOptions o = small_training();
+  const auto uncalibrated = train_predictor(ModelKind::kXgbConservative, d, train, o);
+  o.calibrate_share = 0.95;
+  const auto model = train_predictor(ModelKind::kXgbConservative, d, train, o);
+  const SplitErrors before = evaluate_predictor(*uncalibrated, d, d.rows(true));
+  const SplitErrors after = evaluate_predictor(*model, d, d.rows(true));
+  for (int q = 0; q < kQuantities; ++q) {
+    std::printf("[ measured ] %s: margin %.4g, test conservative share %.3f -> %.3f, MAE %.4g -> %.4g\n",
+                quantity_name(q), model->info().margin[q], before.quantity[q].conservative_share,
+                after.quantity[q].conservative_share, before.quantity[q].mae, after.quantity[q].mae);
+    EXPECT_GT(model->info().margin[q], 0) << quantity_name(q);
+    // Calibrated on cross-validation folds of the train split (here 12 motions),
+    // checked on the test payloads: it carries over only in part with this few
+    // motions (the twin's grid: 0.97-0.99, `twin evaluate`).
+    EXPECT_GE(after.quantity[q].conservative_share, 0.7) << quantity_name(q);
+    EXPECT_GT(after.quantity[q].conservative_share, before.quantity[q].conservative_share) << quantity_name(q);
   }
 }
 

@@ -45,6 +45,10 @@ struct ModelInfo {
   bool payload_transform = true;
   std::array<double, kQuantities> target_scale{{1, 1, 1}};
   double alpha = 0, gamma = 0;  // eq. 3-3 (conservative XGBoost only)
+  // Conservative XGBoost only: each prediction's magnitude is reduced by this much
+  // (transformed units, never past 0), calibrated by cross-validation so that a
+  // chosen share of predictions is conservative (training.hpp).
+  std::array<double, kQuantities> margin{};
   std::string dataset_hash;
   std::string training;  // the training parameters, for the record
 };

@@ -48,9 +48,19 @@ struct TrainingOptions {
   int xgb_depth = 10;
   double xgb_eta = 0.1;
   // Conservative objective, eq. 3-3.
-  // Default: the thesis's pair that stayed feasible in closed loop (figure 5-6).
-  double alpha = 0.1;
-  double gamma = 0.4;
+  // alpha = 0 by default: on the twin's recordings the exponential term buys
+  // conservativeness at 50-4000x the squared error's MAE, the calibrated margin
+  // below at 2-7x (see README). gamma = 1.5, the thesis's Set 1.
+  double alpha = 0.0;
+  double gamma = 1.5;
+  // Beyond eq. 3-3: after training, a margin per quantity is calibrated on
+  // `calibrate_folds`-fold cross-validation of the training rows, the smallest
+  // that makes this share of the held-out predictions conservative (0 = off).
+  // The objective alone cannot get there near zero: where z is noise around 0,
+  // zhat^2 <= z^2 is a coin toss unless zhat is 0, and the exponential term's pull
+  // vanishes with zhat.
+  double calibrate_share = 0.995;
+  int calibrate_folds = 3;
   int threads = 0;  // 0 = all cores
   std::uint64_t seed = 1;
   bool IsValid(std::string* why) const;
