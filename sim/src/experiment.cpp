@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "twin/limiter/learned_limiter.hpp"
+#include "twin/sim/noise.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 
 namespace twin::sim {
@@ -40,27 +41,6 @@ const std::vector<PoseDefinition> kPoses = {
     {6, "shorter", {0, -139, 125, -180, -120, 30, -4000}, -3200},
     {6, "conf1", {0, -45, 38, -180, -42, 30, -4000}, 0},
     {6, "conf2", {45, -50, 100, -180, 60, 30, -4000}, -2000},
-};
-
-// Deterministic normal deviates (splitmix64 + Box-Muller): the same seed gives the
-// same bytes on every platform, which std::normal_distribution does not promise.
-class NoiseSource {
- public:
-  explicit NoiseSource(std::uint64_t seed) : state_(seed) {}
-  double normal() {
-    const double u1 = (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53;
-    const double u2 = static_cast<double>(next() >> 11) * 0x1.0p-53;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-  }
-
- private:
-  std::uint64_t next() {
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-  std::uint64_t state_;
 };
 
 std::string kuka_value(int axis, double kuka) {
