@@ -35,10 +35,40 @@ using Bounds = std::array<StepBounds, kAxes>;
 // Bounds for the step after `state`: B(k+1) = f(x(k)) (thesis eq. 3-1). `steps_ahead`
 // is 0 for the next cycle and i when a planner looks i cycles further along a
 // trajectory it predicts itself. On the 4 ms path: no allocation, no exception.
+//
+// A source may instead (or also) answer with the Limiter's limits at a pose, the
+// envelope (magnitudes, direction-aware acceleration): that is what a planner
+// that keeps a braking manoeuvre available needs. begin_motion() tells it the
+// motion (a learned envelope is per motion); both default to "not available".
 class BoundsSource {
  public:
   virtual ~BoundsSource() = default;
   virtual limiter::Status next_bounds(const State& state, int steps_ahead, Bounds* out) = 0;
+  virtual limiter::Status begin_motion(const JointVector& /*start*/, const JointVector& /*target*/) {
+    return limiter::Status::kOk;
+  }
+  virtual limiter::Status limits(const JointVector& /*q*/, limiter::Limits* /*out*/) {
+    return limiter::Status::kOutsideModel;
+  }
+};
+
+// The limits of a Limiter (the reference, or a learned envelope) as a source;
+// it has no next-sample prediction.
+class LimiterBounds final : public BoundsSource {
+ public:
+  explicit LimiterBounds(limiter::Limiter& limiter) : limiter_(limiter) {}
+  limiter::Status next_bounds(const State&, int, Bounds*) override { return limiter::Status::kOutsideModel; }
+  limiter::Status begin_motion(const JointVector& start, const JointVector& target) override {
+    return limiter_.begin_motion(start, target);
+  }
+  limiter::Status limits(const JointVector& q, limiter::Limits* out) override {
+    limiter::LimiterInput input;
+    input.q = q;
+    return limiter_.limits(input, out);
+  }
+
+ private:
+  limiter::Limiter& limiter_;
 };
 
 struct InputParameter {

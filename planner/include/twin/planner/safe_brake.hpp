@@ -1,0 +1,86 @@
+// "Safe brake": our streaming planner. It never becomes infeasible and lands
+// exactly on the target, at rest, in close to minimum time, under asymmetric
+// v/a/j limits that change along the motion.
+//
+// Where the thesis's planners failed (chapter 4-5): a horizon of one step (or 80
+// ms) against a braking time of 0.5-0.7 s, bounds held constant over the horizon,
+// no way out when the solver found nothing. Here:
+// - The limits are asked along the whole motion at its start (the moving axes go
+//   on a straight joint-space line, q = start + s (target - start), so the pose,
+//   and with it the Limiter's limits, is known at every s): that is the horizon,
+//   and the limits change along it.
+// - Every cycle it applies the largest path jerk for which the state one cycle
+//   later still has a braking manoeuvre (time-optimal, in closed form, under the
+//   weakest limits left on the path) that stops a cycle's travel before the
+//   target, within the acceleration limits and with a velocity that can still be
+//   levelled under its limit. Such a manoeuvre always exists from the state it
+//   keeps, so there is nothing to become infeasible.
+// - Near the end it solves for the last n cycles' jerks that land exactly on the
+//   target at rest (the least-norm solution of three linear equations, jerks
+//   beyond the limit clamped to it and the rest solved again), with the smallest n
+//   around the braking manoeuvre's length whose solution keeps within the limits.
+// - It plans at `margin` of the limits: the controller's monitor has jitter.
+//
+// No optimisation is solved on the 4 ms path: one jerk is searched by bisection on
+// a viability test, and the landing is closed-form. (The thesis's problems stay in
+// Ceres, thesis_planners.hpp; this is the same question shaped until it fits the
+// cycle.) step() allocates nothing and never throws.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "twin/planner/planner.hpp"
+
+namespace twin::planner {
+
+struct SafeBrakeOptions {
+  double margin = 0.975;        // share of the limits planned for
+  int path_samples = 257;       // limits asked along the path at the start
+  int search_steps = 30;        // bisection steps for the jerk
+  int max_landing_cycles = 64;  // the longest exact landing tried (256 ms)
+  bool IsValid(std::string* why) const;
+};
+
+class SafeBrakePlanner final : public Planner {
+ public:
+  // Throws std::invalid_argument on bad options.
+  explicit SafeBrakePlanner(const SafeBrakeOptions& options = {});
+  const char* name() const override { return "safe-brake"; }
+  Result begin(const InputParameter& input) override;
+  // The first step asks `bounds` for the limits along the path (begin_motion,
+  // then limits at path_samples poses); later steps do not ask again.
+  Result step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) override;
+
+ private:
+  struct PathLimits {
+    double v, a_pos, a_neg, j;  // of the path parameter s, per s^n
+  };
+  PathLimits at(double s) const;
+  Result read_limits(BoundsSource& bounds);
+  // The braking manoeuvre: the deceleration built up to its limit at full jerk,
+  // then ramped out so that the velocity reaches 0 with it.
+  double braking_jerk(double s, double v, double a) const;
+  // Where braking from (s, v, a) comes to rest, and after how many cycles.
+  double stop_position(double s, double v, double a, int* cycles = nullptr) const;
+  bool viable(double s, double v, double a, double jerk) const;
+  // Fills landing_ for the smallest feasible n in [first, last]; false if none fits.
+  bool plan_landing(int first, int last);
+  void emit(double jerk, OutputParameter* out);
+  Result land(OutputParameter* out);  // the next landing cycle
+
+  SafeBrakeOptions options_;
+  double cycle_ = 0.004;
+  JointVector start_{}, delta_{};
+  std::array<bool, kAxes> moving_{};
+  std::vector<PathLimits> table_;
+  std::vector<PathLimits> tail_;  // the weakest limits from each sample to the end
+  bool limits_read_ = false;
+  double s_ = 0, v_ = 0, a_ = 0;
+  std::array<double, 64> landing_{};
+  int landing_cycles_ = 0, landing_next_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace twin::planner

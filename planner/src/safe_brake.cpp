@@ -1,0 +1,300 @@
+#include "twin/planner/safe_brake.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace twin::planner {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxLanding = 64;
+
+// One cycle of constant path jerk.
+struct PathState {
+  double s, v, a;
+};
+PathState advance(const PathState& x, double jerk, double t) {
+  return {x.s + x.v * t + x.a * t * t / 2 + jerk * t * t * t / 6, x.v + x.a * t + jerk * t * t / 2, x.a + jerk * t};
+}
+
+// The largest velocity within a cycle: at its end, or where a crosses 0 inside it.
+double peak_velocity(const PathState& x, double jerk, double t) {
+  const PathState end = advance(x, jerk, t);
+  double peak = std::max(x.v, end.v);
+  if (x.a > 0 && end.a < 0) peak = std::max(peak, x.v + x.a * x.a / (2 * std::abs(jerk)));
+  return peak;
+}
+
+}  // namespace
+
+bool SafeBrakeOptions::IsValid(std::string* why) const {
+  const char* problem = !(margin > 0 && margin <= 1)          ? "margin: expected 0 < margin <= 1"
+                        : path_samples < 2                     ? "path_samples: expected >= 2"
+                        : search_steps < 1                     ? "search_steps: expected >= 1"
+                        : max_landing_cycles < 3 || max_landing_cycles > kMaxLanding
+                            ? "max_landing_cycles: expected 3..64"
+                            : nullptr;
+  if (problem && why) *why = problem;
+  return problem == nullptr;
+}
+
+SafeBrakePlanner::SafeBrakePlanner(const SafeBrakeOptions& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("safe-brake planner: " + why);
+  table_.reserve(options_.path_samples);
+  tail_.reserve(options_.path_samples);
+}
+
+Result SafeBrakePlanner::begin(const InputParameter& input) {
+  if (!(input.cycle > 0)) return Result::kInvalidInput;
+  cycle_ = input.cycle;
+  bool any = false;
+  for (int i = 0; i < kAxes; ++i) {
+    if (!std::isfinite(input.start[i]) || !std::isfinite(input.target[i])) return Result::kInvalidInput;
+    start_[i] = input.start[i];
+    delta_[i] = input.target[i] - input.start[i];
+    moving_[i] = input.active[i] && std::abs(delta_[i]) > 1e-12;
+    any = any || moving_[i];
+  }
+  s_ = v_ = a_ = 0;
+  landing_cycles_ = landing_next_ = 0;
+  limits_read_ = false;
+  finished_ = !any;
+  table_.assign(options_.path_samples, PathLimits{});
+  tail_.assign(options_.path_samples, PathLimits{});
+  return Result::kWorking;
+}
+
+Result SafeBrakePlanner::read_limits(BoundsSource& bounds) {
+  JointVector target;
+  for (int i = 0; i < kAxes; ++i) target[i] = start_[i] + delta_[i];
+  if (bounds.begin_motion(start_, target) != limiter::Status::kOk) return Result::kBoundsFailed;
+  const int n = options_.path_samples;
+  const double m = options_.margin;
+  for (int k = 0; k < n; ++k) {
+    const double s = static_cast<double>(k) / (n - 1);
+    JointVector q;
+    for (int i = 0; i < kAxes; ++i) q[i] = start_[i] + s * delta_[i];
+    limiter::Limits limits;
+    if (bounds.limits(q, &limits) != limiter::Status::kOk) return Result::kBoundsFailed;
+    PathLimits p{kInf, kInf, kInf, kInf};
+    for (int i = 0; i < kAxes; ++i) {
+      if (!moving_[i]) continue;
+      const limiter::AxisLimits& l = limits.axis[i];
+      const double d = std::abs(delta_[i]);
+      // A path acceleration > 0 accelerates axis i towards sign(delta_i).
+      p.v = std::min(p.v, m * l.velocity / d);
+      p.a_pos = std::min(p.a_pos, m * l.accel_towards(delta_[i]) / d);
+      p.a_neg = std::min(p.a_neg, m * l.accel_towards(-delta_[i]) / d);
+      p.j = std::min(p.j, m * l.jerk / d);
+    }
+    if (!(p.v > 0 && p.a_pos > 0 && p.a_neg > 0 && p.j > 0)) return Result::kBoundsFailed;
+    table_[k] = p;
+  }
+  // The weakest limits from each sample to the end.
+  tail_[n - 1] = table_[n - 1];
+  for (int k = n - 2; k >= 0; --k)
+    tail_[k] = {std::min(table_[k].v, tail_[k + 1].v), std::min(table_[k].a_pos, tail_[k + 1].a_pos),
+                std::min(table_[k].a_neg, tail_[k + 1].a_neg), std::min(table_[k].j, tail_[k + 1].j)};
+  limits_read_ = true;
+  return Result::kWorking;
+}
+
+SafeBrakePlanner::PathLimits SafeBrakePlanner::at(double s) const {
+  const double x = std::clamp(s, 0.0, 1.0) * (table_.size() - 1);
+  const size_t k = std::min(static_cast<size_t>(x), table_.size() - 2);
+  const PathLimits &p = table_[k], &q = table_[k + 1];
+  // The smaller of the two neighbours: limits between samples are not known better.
+  return {std::min(p.v, q.v), std::min(p.a_pos, q.a_pos), std::min(p.a_neg, q.a_neg), std::min(p.j, q.j)};
+}
+
+double SafeBrakePlanner::braking_jerk(double s, double v, double a) const {
+  const PathLimits lim = at(s);
+  const double decel = -a;  // > 0 while braking
+  if (decel > 0 && decel * decel / (2 * lim.j) >= v) return lim.j;  // ramp the deceleration out
+  return -std::min(lim.j, (lim.a_neg - decel) / cycle_);             // build it up to its limit
+}
+
+double SafeBrakePlanner::stop_position(double s, double v, double a, int* cycles) const {
+  // The time-optimal stop in continuous time under the weakest deceleration and
+  // jerk limits on the rest of the path (so the real stop is no longer): jerk -J
+  // from a to the peak deceleration ap, hold, jerk +J back to 0. With no hold,
+  // v + (a^2 - ap^2) / (2J) - ap^2 / (2J) = 0 gives ap^2 = J v + a^2 / 2.
+  const size_t k = std::min(static_cast<size_t>(std::clamp(s, 0.0, 1.0) * (tail_.size() - 1)), tail_.size() - 1);
+  const double big_a = tail_[k].a_neg, big_j = tail_[k].j;
+  if (cycles) *cycles = 0;
+  if (v <= 0 && a <= 0) return s;
+  if (a < 0 && a * a / (2 * big_j) > v) {
+    // Already braking harder than a stop needs: ramping out at full jerk, v
+    // crosses 0 before a does; that is where it comes to rest at the latest.
+    const double tau = (-a - std::sqrt(std::max(0.0, a * a - 2 * big_j * v))) / big_j;
+    if (cycles) *cycles = static_cast<int>(std::ceil(tau / cycle_));
+    return advance({s, v, a}, big_j, tau).s;
+  }
+  double peak = std::sqrt(big_j * v + a * a / 2), hold = 0;
+  if (peak > big_a) {
+    peak = big_a;
+    hold = (v + (a * a - 2 * big_a * big_a) / (2 * big_j)) / big_a;
+  }
+  const double t1 = (a + peak) / big_j, t3 = peak / big_j;
+  PathState x = advance({s, v, a}, -big_j, t1);
+  x = advance(x, 0, hold);
+  x = advance(x, big_j, t3);
+  if (cycles) *cycles = static_cast<int>(std::ceil((t1 + hold + t3) / cycle_));
+  return x.s;
+}
+
+bool SafeBrakePlanner::viable(double s, double v, double a, double jerk) const {
+  const PathState next = advance({s, v, a}, jerk, cycle_);
+  const PathLimits lim = at(next.s);
+  if (next.a > lim.a_pos * (1 + 1e-9) || next.a < -lim.a_neg * (1 + 1e-9)) return false;
+  if (next.v < -1e-12) return false;
+  // The velocity must still level out under its limit: ramping a > 0 out costs
+  // a^2 / (2 J); and it must not peak above it inside this cycle (a crossing 0).
+  const size_t k = std::min(static_cast<size_t>(std::clamp(next.s, 0.0, 1.0) * (tail_.size() - 1)), tail_.size() - 1);
+  const double rise = next.a > 0 ? next.a * next.a / (2 * tail_[k].j) : 0;
+  if (next.v + rise > lim.v * (1 + 1e-9)) return false;
+  if (peak_velocity({s, v, a}, jerk, cycle_) > lim.v * (1 + 1e-9)) return false;
+  // A cycle of travel to spare: braking then fits in whole cycles, and the exact
+  // landing has room (a stop right at the boundary has only the one solution).
+  return stop_position(next.s, next.v, next.a) <= 1.0 - next.v * cycle_;
+}
+
+bool SafeBrakePlanner::plan_landing(int first, int last) {
+  const double t = cycle_;
+  // The state after n cycles is Phi^n x0 + sum_k Phi^(n-1-k) Gamma u_k.
+  Eigen::Matrix3d phi;
+  phi << 1, t, t * t / 2, 0, 1, t, 0, 0, 1;
+  const Eigen::Vector3d gamma(t * t * t / 6, t * t / 2, t);
+  const Eigen::Vector3d goal(1, 0, 0);
+  Eigen::Matrix<double, 3, kMaxLanding> m;
+  Eigen::Matrix<double, kMaxLanding, 1> u;
+  Eigen::Vector3d free = Eigen::Vector3d(s_, v_, a_);
+  const double big_j = at(s_).j;
+  for (int n = 1; n <= last; ++n) {
+    free = phi * free;  // Phi^n x0
+    // Column k is Phi^(n-1-k) Gamma: the old columns take one more Phi.
+    for (int k = 0; k < n - 1; ++k) m.col(k) = phi * m.col(k);
+    m.col(n - 1) = gamma;
+    if (n < std::max(3, first)) continue;
+    // The least-norm jerks that land exactly, with those beyond the jerk limit
+    // clamped to it and the rest solved again (a small active set).
+    std::array<bool, kMaxLanding> clamped{};
+    int n_free = n;
+    bool solved = false;
+    for (int pass = 0; pass < n && n_free >= 3; ++pass) {
+      Eigen::Vector3d r = goal - free;
+      Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
+      for (int k = 0; k < n; ++k) {
+        if (clamped[k]) r -= m.col(k) * u(k);
+        else gram += m.col(k) * m.col(k).transpose();
+      }
+      const Eigen::Vector3d y = gram.ldlt().solve(r);
+      bool within = true;
+      for (int k = 0; k < n; ++k) {
+        if (clamped[k]) continue;
+        u(k) = m.col(k).dot(y);
+        if (std::abs(u(k)) > big_j) {
+          u(k) = std::copysign(big_j, u(k));
+          clamped[k] = true;
+          --n_free;
+          within = false;
+        }
+      }
+      if (within) {
+        solved = true;
+        break;
+      }
+    }
+    if (!solved) continue;
+    // Within the limits along the way?
+    PathState x{s_, v_, a_};
+    bool ok = true;
+    for (int k = 0; k < n && ok; ++k) {
+      ok = std::abs(u(k)) <= at(x.s).j * (1 + 1e-6);
+      const double peak = peak_velocity(x, u(k), t);
+      x = advance(x, u(k), t);
+      const PathLimits end = at(x.s);
+      ok = ok && x.v >= -1e-9 && peak <= end.v * (1 + 1e-6) && x.a <= end.a_pos * (1 + 1e-6) &&
+           x.a >= -end.a_neg * (1 + 1e-6) && x.s <= 1 + 1e-9;
+    }
+    if (!ok) continue;
+    for (int k = 0; k < n; ++k) landing_[k] = u(k);
+    landing_cycles_ = n;
+    landing_next_ = 0;
+    return true;
+  }
+  return false;
+}
+
+void SafeBrakePlanner::emit(double jerk, OutputParameter* out) {
+  const PathState next = advance({s_, v_, a_}, jerk, cycle_);
+  s_ = next.s;
+  v_ = next.v;
+  a_ = next.a;
+  for (int i = 0; i < kAxes; ++i) {
+    out->next[i] = {start_[i] + s_ * delta_[i], v_ * delta_[i], a_ * delta_[i], jerk * delta_[i]};
+  }
+}
+
+Result SafeBrakePlanner::land(OutputParameter* out) {
+  emit(landing_[landing_next_++], out);
+  if (landing_next_ < landing_cycles_) return Result::kWorking;
+  // Exactly there by construction; remove the rounding.
+  s_ = 1;
+  v_ = a_ = 0;
+  for (int i = 0; i < kAxes; ++i) out->next[i] = {start_[i] + delta_[i], 0, 0, out->next[i].j};
+  finished_ = true;
+  return Result::kFinished;
+}
+
+Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
+  out->iterations = 0;
+  out->cost = 0;
+  if (finished_) {
+    for (int i = 0; i < kAxes; ++i) out->next[i] = {start_[i] + s_ * delta_[i], 0, 0, 0};
+    return Result::kFinished;
+  }
+  if (!limits_read_) {
+    const Result r = read_limits(bounds);
+    if (r != Result::kWorking) {
+      out->next = input.current;  // hold: nothing has moved yet
+      return r;
+    }
+  }
+  if (landing_cycles_ > 0) return land(out);
+  const PathLimits lim = at(s_);
+  double lo = -lim.j, hi = lim.j;
+  int iterations = 1;
+  double jerk;
+  const bool free_run = viable(s_, v_, a_, hi);
+  if (free_run) {
+    jerk = hi;
+  } else if (!viable(s_, v_, a_, lo)) {
+    // Nothing passes the test (a cycle's discretization, or limits that fell):
+    // follow the braking manoeuvre itself, which the landing then corrects.
+    jerk = braking_jerk(s_, v_, a_);
+  } else {
+    for (int k = 0; k < options_.search_steps; ++k, ++iterations) {
+      const double mid = 0.5 * (lo + hi);
+      (viable(s_, v_, a_, mid) ? lo : hi) = mid;
+    }
+    jerk = lo;
+  }
+  out->iterations = iterations;
+  // Held back by the limits ahead (the full jerk was not viable): once braking
+  // would end within the longest landing, try to land, around braking's length.
+  if (!free_run) {
+    int cycles = 0;
+    stop_position(s_, v_, a_, &cycles);
+    if (cycles <= options_.max_landing_cycles &&
+        plan_landing(cycles - 1, std::min(options_.max_landing_cycles, cycles + 8)))
+      return land(out);
+  }
+  emit(jerk, out);
+  return Result::kWorking;
+}
+
+}  // namespace twin::planner

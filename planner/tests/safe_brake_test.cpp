@@ -1,0 +1,168 @@
+// The safe-brake planner against Limiters with known limits: it lands exactly at
+// rest, never leaves its limits, never becomes infeasible, and is close to the
+// minimum time; seeded random motions with asymmetric, pose-dependent limits.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "twin/planner/safe_brake.hpp"
+
+namespace twin::planner {
+namespace {
+
+int property_count() {
+  const char* env = std::getenv("TWIN_PROPERTY_COUNT");
+  return env ? std::max(1, std::atoi(env)) : 60;
+}
+
+// Limits that change with the pose of the moving axes, and differ by direction.
+class PoseLimiter final : public limiter::Limiter {
+ public:
+  PoseLimiter(double v, double a, double j, double asymmetry, double pose_gain)
+      : v_(v), a_(a), j_(j), asym_(asymmetry), gain_(pose_gain) {}
+  limiter::Status limits(const limiter::LimiterInput& in, limiter::Limits* out) override {
+    for (int i = 0; i < kAxes; ++i) {
+      const double f = 1 + gain_ * std::sin(in.q[i]);
+      out->axis[i] = {v_, a_ * f, a_ * f * asym_, j_ * f};
+    }
+    return limiter::Status::kOk;
+  }
+  const char* name() const override { return "pose"; }
+
+ private:
+  double v_, a_, j_, asym_, gain_;
+};
+
+struct Outcome {
+  Result result = Result::kWorking;
+  int cycles = 0;
+  double final_error = 0, worst_v = 0, worst_a = 0, worst_j = 0;  // worst ratio to the true limit
+};
+
+Outcome drive(const JointVector& start, const JointVector& target, limiter::Limiter& truth,
+              const SafeBrakeOptions& options = {}) {
+  SafeBrakePlanner planner(options);
+  InputParameter in;
+  in.start = start;
+  in.target = target;
+  for (int i = 0; i < kAxes; ++i) {
+    in.active[i] = start[i] != target[i];
+    in.current[i].q = start[i];
+    in.max_velocity[i] = 3;
+  }
+  LimiterBounds bounds(truth);
+  Outcome o;
+  EXPECT_EQ(planner.begin(in), Result::kWorking);
+  OutputParameter out;
+  std::vector<JointVector> q = {start, start, start};
+  while (o.cycles < 20000) {
+    o.result = planner.step(in, bounds, &out);
+    ++o.cycles;
+    JointVector now;
+    for (int i = 0; i < kAxes; ++i) now[i] = out.next[i].q;
+    q.push_back(now);
+    in.current = out.next;
+    // The finite differences a controller's monitor would take.
+    const size_t n = q.size();
+    limiter::LimiterInput li;
+    li.q = now;
+    limiter::Limits lim;
+    truth.limits(li, &lim);
+    const double dt = in.cycle;
+    for (int i = 0; i < kAxes; ++i) {
+      const double v = (q[n - 1][i] - q[n - 2][i]) / dt;
+      const double a = (q[n - 1][i] - 2 * q[n - 2][i] + q[n - 3][i]) / (dt * dt);
+      const double j = (q[n - 1][i] - 3 * q[n - 2][i] + 3 * q[n - 3][i] - q[n - 4][i]) / (dt * dt * dt);
+      o.worst_v = std::max(o.worst_v, std::abs(v) / lim.axis[i].velocity);
+      o.worst_a = std::max(o.worst_a, std::abs(a) / lim.axis[i].accel_towards(a));
+      o.worst_j = std::max(o.worst_j, std::abs(j) / lim.axis[i].jerk);
+    }
+    if (o.result != Result::kWorking) break;
+  }
+  for (int i = 0; i < kAxes; ++i) o.final_error = std::max(o.final_error, std::abs(out.next[i].q - target[i]));
+  return o;
+}
+
+// Minimum time of a rest-to-rest motion of distance d under constant limits
+// (jerk-limited, closed form).
+double minimum_time(double d, double v, double a, double j) {
+  // Acceleration phase reaching velocity w: with a plateau if w >= a^2 / j.
+  auto accel_time = [&](double w) { return w >= a * a / j ? w / a + a / j : 2 * std::sqrt(w / j); };
+  auto accel_distance = [&](double w) { return w * accel_time(w) / 2; };  // symmetric phase
+  if (2 * accel_distance(v) <= d) return 2 * accel_time(v) + (d - 2 * accel_distance(v)) / v;
+  double lo = 0, hi = v;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = (lo + hi) / 2;
+    (2 * accel_distance(mid) <= d ? lo : hi) = mid;
+  }
+  return 2 * accel_time(lo);
+}
+
+TEST(SafeBrake, LandsExactlyWithinTheLimitsNearTheMinimumTime) {
+  PoseLimiter truth(2.0, 5.0, 40.0, 1.0, 0.0);
+  JointVector start{}, target{};
+  target[0] = 1.5;
+  SafeBrakeOptions options;
+  options.margin = 1.0;
+  const Outcome o = drive(start, target, truth, options);
+  ASSERT_EQ(o.result, Result::kFinished);
+  EXPECT_LT(o.final_error, 1e-9);
+  const double t_min = minimum_time(1.5, 2.0, 5.0, 40.0);
+  const double t = o.cycles * 0.004;
+  std::printf("[ measured ] constant limits: %.3f s against the minimum %.3f s (x%.4f); worst v %.4f a %.4f j %.4f\n", t,
+              t_min, t / t_min, o.worst_v, o.worst_a, o.worst_j);
+  EXPECT_LT(t / t_min, 1.02);
+  EXPECT_LE(o.worst_v, 1 + 1e-6);
+  EXPECT_LE(o.worst_a, 1 + 1e-3);
+  EXPECT_LE(o.worst_j, 1 + 1e-3);
+}
+
+TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> dist(-2.5, 2.5), vel(0.5, 3), acc(1, 20), jerk_ratio(3, 30),
+      asym(0.4, 1.0), gain(0, 0.4);
+  std::uniform_int_distribution<int> axes(1, kAxes);
+  const int n = property_count();
+  for (int k = 0; k < n; ++k) {
+    const double a = acc(rng);
+    PoseLimiter truth(vel(rng), a, a * jerk_ratio(rng), asym(rng), gain(rng));
+    JointVector start{}, target{};
+    const int moving = axes(rng);
+    for (int i = 0; i < moving; ++i) {
+      start[i] = dist(rng);
+      target[i] = dist(rng);
+    }
+    SafeBrakeOptions options;
+    options.margin = 0.98;
+    const Outcome o = drive(start, target, truth, options);
+    ASSERT_EQ(o.result, Result::kFinished) << "motion " << k;
+    EXPECT_LT(o.final_error, 1e-9) << "motion " << k;
+    // Planned at 98 % of the limits; the monitor's differences may see a little more
+    // where the limits change within a cycle.
+    EXPECT_LE(o.worst_v, 0.98 + 1e-6) << "motion " << k;
+    EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
+    EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
+  }
+}
+
+TEST(SafeBrake, ABoundsSourceThatFailsIsAResultNotAnException) {
+  class Failing final : public BoundsSource {
+   public:
+    limiter::Status next_bounds(const State&, int, Bounds*) override { return limiter::Status::kOutsideModel; }
+  } failing;
+  SafeBrakePlanner planner;
+  InputParameter in;
+  in.active[0] = true;
+  in.target[0] = 1;
+  ASSERT_EQ(planner.begin(in), Result::kWorking);
+  OutputParameter out;
+  EXPECT_EQ(planner.step(in, failing, &out), Result::kBoundsFailed);
+  EXPECT_EQ(out.next[0].q, 0);
+  in.target[0] = NAN;
+  EXPECT_EQ(planner.begin(in), Result::kInvalidInput);
+}
+
+}  // namespace
+}  // namespace twin::planner
