@@ -31,6 +31,7 @@ double peak_velocity(const PathState& x, double jerk, double t) {
 
 bool SafeBrakeOptions::IsValid(std::string* why) const {
   const char* problem = !(margin > 0 && margin <= 1)          ? "margin: expected 0 < margin <= 1"
+                        : !(jerk_margin > 0 && jerk_margin <= 1) ? "jerk_margin: expected 0 < margin <= 1"
                         : path_samples < 2                     ? "path_samples: expected >= 2"
                         : search_steps < 1                     ? "search_steps: expected >= 1"
                         : max_landing_cycles < 3 || max_landing_cycles > kMaxLanding
@@ -88,7 +89,7 @@ Result SafeBrakePlanner::read_limits(BoundsSource& bounds) {
       p.v = std::min(p.v, m * l.velocity / d);
       p.a_pos = std::min(p.a_pos, m * l.accel_towards(delta_[i]) / d);
       p.a_neg = std::min(p.a_neg, m * l.accel_towards(-delta_[i]) / d);
-      p.j = std::min(p.j, m * l.jerk / d);
+      p.j = std::min(p.j, options_.jerk_margin * l.jerk / d);
     }
     if (!(p.v > 0 && p.a_pos > 0 && p.a_neg > 0 && p.j > 0)) return Result::kBoundsFailed;
     table_[k] = p;

@@ -106,6 +106,7 @@ TEST(SafeBrake, LandsExactlyWithinTheLimitsNearTheMinimumTime) {
   target[0] = 1.5;
   SafeBrakeOptions options;
   options.margin = 1.0;
+  options.jerk_margin = 1.0;
   const Outcome o = drive(start, target, truth, options);
   ASSERT_EQ(o.result, Result::kFinished);
   EXPECT_LT(o.final_error, 1e-9);
@@ -136,6 +137,7 @@ TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
     }
     SafeBrakeOptions options;
     options.margin = 0.98;
+    options.jerk_margin = 0.98;
     const Outcome o = drive(start, target, truth, options);
     ASSERT_EQ(o.result, Result::kFinished) << "motion " << k;
     EXPECT_LT(o.final_error, 1e-9) << "motion " << k;

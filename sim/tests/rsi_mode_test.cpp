@@ -52,7 +52,7 @@ class RsiMode : public twin::testing::MujocoTest {
 
   // A1, pose transp, 76 kg, planned by the controller's own PTP under limits
   // scaled by `factor` (speed 1) and streamed as absolute corrections.
-  static Playback stream(double factor, std::uint64_t seed, double jitter = 0.01, double travel_deg = 120) {
+  static Playback stream(double factor, std::uint64_t seed, double jitter = 0.005, double travel_deg = 120) {
     ExperimentSpec spec;
     spec.joints = {0};
     spec.pose = "transp";
@@ -137,7 +137,7 @@ TEST_F(RsiMode, LatencyIsSevenCyclesAndTheFollowingErrorIsTable2_3) {
 
 TEST_F(RsiMode, ClearlyInsideTheLimitsNeverStops) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    const Playback run = stream(0.95, seed);
+    const Playback run = stream(0.975, seed);
     EXPECT_FALSE(run.stopped) << "seed " << seed << ": " << run.stop.describe();
   }
 }
@@ -159,13 +159,13 @@ TEST_F(RsiMode, AtTheLimitsItStopsOnlySometimesAndAtDifferentPlaces) {
   std::set<long> places;
   const int runs = 8;
   for (std::uint64_t seed = 1; seed <= runs; ++seed) {
-    const Playback run = stream(0.975, seed);
+    const Playback run = stream(0.985, seed);
     if (run.stopped) {
       ++stops;
       places.insert(std::lround(run.stop.time * 1000));
     }
   }
-  std::printf("[ measured ] 97.5 %% of the limits, 1 %% monitor jitter: %d of %d playbacks stopped, at %zu places\n",
+  std::printf("[ measured ] 98.5 %% of the limits, 0.5 %% monitor jitter: %d of %d playbacks stopped, at %zu places\n",
               stops, runs, places.size());
   EXPECT_GT(stops, 0);
   EXPECT_LT(stops, runs);

@@ -19,7 +19,8 @@
 //   target at rest (the least-norm solution of three linear equations, jerks
 //   beyond the limit clamped to it and the rest solved again), with the smallest n
 //   around the braking manoeuvre's length whose solution keeps within the limits.
-// - It plans at `margin` of the limits: the controller's monitor has jitter.
+// - It plans at `margin` of the limits (`jerk_margin` of the jerk limit): the
+//   controller's monitor has jitter, and learned limits have errors.
 //
 // No optimisation is solved on the 4 ms path: one jerk is searched by bisection on
 // a viability test, and the landing is closed-form. (The thesis's problems stay in
@@ -36,7 +37,11 @@
 namespace twin::planner {
 
 struct SafeBrakeOptions {
-  double margin = 0.975;        // share of the limits planned for
+  double margin = 0.975;        // share of the velocity and acceleration limits planned for
+  // Share of the jerk limit: learned jerk limits come from a filtered derivative
+  // that overshoots its steps by a few percent, and jerk phases are short, so a
+  // wider margin here costs little time.
+  double jerk_margin = 0.9;
   int path_samples = 257;       // limits asked along the path at the start
   int search_steps = 30;        // bisection steps for the jerk
   int max_landing_cycles = 64;  // the longest exact landing tried (256 ms)

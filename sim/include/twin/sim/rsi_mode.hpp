@@ -36,7 +36,7 @@ namespace twin::sim {
 struct RsiModeOptions {
   int latency_cycles = 7;
   // Relative standard deviation of what the monitor measures (0 = exact).
-  double monitor_jitter = 0.01;
+  double monitor_jitter = 0.005;
   // Share above a limit the monitor lets pass before it stops (0 = none).
   double tolerance = 0.0;
   std::uint64_t seed = 1;
