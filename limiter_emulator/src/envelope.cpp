@@ -117,6 +117,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
       throw std::invalid_argument(std::string("envelope of ") + models::axis_name(d.axis) +
                                   ": no training motion reaches a peak " + envelope_target_name(t));
   m.scale_.fill(1);
+  m.factor_.fill(1);
   for (int f = 1; f < kEnvelopeFeatures; ++f) {
     double mean = 0, var = 0;
     for (const auto& x : m.x_) mean += x[f] / m.x_.size();
@@ -124,6 +125,18 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
     // Floored at 1 deg (or mm): a pose that differs only by encoder noise is the
     // same pose, and noise-sized spreads would otherwise set the distance scale.
     m.scale_[f] = std::max(1.0, std::sqrt(var));
+  }
+  // Conservative: each peak is scaled by the smallest truth / prediction over the
+  // training motions, each predicted without itself (leave-one-out), capped at 1.
+  // A planner that trusts the envelope then stays under the peaks it has seen.
+  for (size_t r = 0; r < m.x_.size(); ++r) {
+    Envelope e;
+    if (m.predict_raw(m.x_[r], r, &e) != Status::kOk) continue;
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      if (std::isnan(m.y_[r][t])) continue;
+      const double truth = inverse(t) ? 1.0 / m.y_[r][t] : m.y_[r][t];
+      m.factor_[t] = std::min(m.factor_[t], truth / e.peak[t]);
+    }
   }
   return m;
 }
@@ -133,25 +146,34 @@ Status EnvelopeModel::predict(const MotionContext& context, Envelope* out) const
   make_envelope_features(context, &x);
   for (double value : x)
     if (!std::isfinite(value)) return Status::kInvalidInput;
+  const Status st = predict_raw(x, x_.size(), out);
+  if (st != Status::kOk) return st;
+  for (int t = 0; t < kEnvelopeTargets; ++t) out->peak[t] *= factor_[t];
+  return Status::kOk;
+}
+
+Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, Envelope* out) const {
   // Kernel weights on the geometry, relative to the nearest motion so that a pose
   // far from all of them still gets its nearest neighbours' fit.
   std::vector<double> d2(x_.size());
-  double nearest = INFINITY;
   for (size_t r = 0; r < x_.size(); ++r) {
     double sum = 0;
     for (int f = 1; f < kEnvelopeFeatures; ++f) {
       const double z = (x[f] - x_[r][f]) / scale_[f];
       sum += z * z;
     }
-    d2[r] = sum;
-    nearest = std::min(nearest, sum);
+    d2[r] = r == excluded ? INFINITY : sum;
   }
-  const double m = x[0];
+  const double p = x[0] / 100;  // payload in units of 100 kg
   for (int t = 0; t < kEnvelopeTargets; ++t) {
-    // Weighted least squares of y on (1, m, m^2), payload in units of 100 kg;
-    // a tiny ridge keeps a pose with one or two payloads solvable (it then falls
-    // back towards a constant or a line).
-    // The degree drops to what the payloads that carry weight can determine.
+    // Nearest among the motions that know this peak (not all dwell at every one).
+    double nearest = INFINITY;
+    for (size_t r = 0; r < x_.size(); ++r)
+      if (!std::isnan(y_[r][t])) nearest = std::min(nearest, d2[r]);
+    if (!std::isfinite(nearest)) return Status::kOutsideModel;
+    // Weighted least squares of y on (1, m, m^2). The degree is at most what the
+    // payloads that carry weight can determine, and drops further where the fit
+    // comes out non-positive (an extrapolation gone wrong).
     double distinct[3];
     int n_distinct = 0;
     for (size_t r = 0; r < x_.size() && n_distinct < 3; ++r) {
@@ -160,22 +182,23 @@ Status EnvelopeModel::predict(const MotionContext& context, Envelope* out) const
       for (int k = 0; k < n_distinct; ++k) seen = seen || std::abs(distinct[k] - x_[r][0]) < 1e-9;
       if (!seen) distinct[n_distinct++] = x_[r][0];
     }
-    const int terms = std::max(1, n_distinct);
     Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
     Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
     for (size_t r = 0; r < x_.size(); ++r) {
       if (std::isnan(y_[r][t])) continue;
       const double w = std::exp(-(d2[r] - nearest) / (2 * bandwidth_ * bandwidth_));
-      if (w < 1e-12) continue;
-      const double p = x_[r][0] / 100;
-      const Eigen::Vector3d basis(1, p, p * p);
+      if (!(w >= 1e-12)) continue;
+      const double q = x_[r][0] / 100;
+      const Eigen::Vector3d basis(1, q, q * q);
       normal += w * basis * basis.transpose();
       rhs += w * y_[r][t] * basis;
     }
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    c.head(terms) = normal.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
-    const double p = m / 100;
-    const double y = c(0) + c(1) * p + c(2) * p * p;
+    double y = NAN;
+    for (int terms = std::max(1, n_distinct); terms >= 1 && !(y > 0 && std::isfinite(y)); --terms) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      c.head(terms) = normal.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
+      y = c(0) + c(1) * p + c(2) * p * p;
+    }
     if (!(y > 0) || !std::isfinite(y)) return Status::kOutsideModel;
     out->peak[t] = inverse(t) ? 1.0 / y : y;
   }
@@ -196,6 +219,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"dataset_hash", dataset_hash_},
                     {"bandwidth", bandwidth_},
                     {"scale", scale_},
+                    {"conservative_factor", factor_},
                     {"x", x_},
                     {"y", y}};
   write_file_atomically(path, doc.dump() + "\n");
@@ -220,6 +244,9 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     m.dataset_hash_ = doc.at("dataset_hash").get<std::string>();
     m.bandwidth_ = doc.at("bandwidth").get<double>();
     m.scale_ = doc.at("scale").get<EnvelopeFeatures>();
+    m.factor_ = doc.at("conservative_factor").get<std::array<double, kEnvelopeTargets>>();
+    for (double f : m.factor_)
+      if (!(f > 0 && f <= 1)) throw std::runtime_error(path + ": conservative_factor: expected 0 < factor <= 1");
     m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
     for (const json& row : doc.at("y")) {
       if (!row.is_array() || row.size() != kEnvelopeTargets) throw std::runtime_error(path + ": y: expected 4 per motion");

@@ -403,10 +403,16 @@ TEST_F(LearningTest, EnvelopeLearnsThePeaksAndInterpolatesThePayload) {
     if (!d.motions[m].test) continue;
     Envelope e;
     ASSERT_EQ(model.predict(d.motions[m].context, &e), Status::kOk);
-    // Cycloidal motions: peak v = 2 D / T, with T affine in the payload.
-    EXPECT_NEAR(e.peak[kPeakVelocity], data.peaks[m][kPeakVelocity], 0.02 * data.peaks[m][kPeakVelocity]);
-    for (int t = 1; t < kEnvelopeTargets; ++t)
-      EXPECT_NEAR(e.peak[t], data.peaks[m][t], 0.03 * data.peaks[m][t]) << envelope_target_name(t);
+    // Cycloidal motions (peak v = 2 D / T, T affine in the payload): the fit is
+    // close, and the leave-one-out factor keeps it at or under the truth.
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      EXPECT_LE(e.peak[t], 1.005 * data.peaks[m][t]) << envelope_target_name(t);
+      EXPECT_GE(e.peak[t], 0.9 * data.peaks[m][t]) << envelope_target_name(t);
+    }
+  }
+  for (double f : model.conservative_factor()) {
+    EXPECT_LE(f, 1.0);
+    EXPECT_GT(f, 0.9);
   }
   const std::string path = (dir_ / "envelope.json").string();
   model.save(path);

@@ -21,6 +21,9 @@
 // term takes it). Velocity is fitted as it is. A peak is learned only from
 // motions that dwell at it (a plateau): a short motion that never reaches its
 // velocity limit says nothing about it. The tool enters through its mass only.
+// Each peak is finally scaled down by its leave-one-out worst case (see
+// conservative_factor): a controller or planner that trusts it stays under the
+// recorded peaks.
 #pragma once
 
 #include <array>
@@ -71,12 +74,19 @@ class EnvelopeModel {
 
   int axis() const { return axis_; }
   const std::string& dataset_hash() const { return dataset_hash_; }
+  // Per peak, the scale that makes the leave-one-out predictions of the training
+  // motions conservative (<= 1); applied by predict().
+  const std::array<double, kEnvelopeTargets>& conservative_factor() const { return factor_; }
 
  private:
+  // The fit without the training motion `excluded` (x_.size() = none), unscaled.
+  Status predict_raw(const EnvelopeFeatures& x, size_t excluded, Envelope* out) const;
+
   int axis_ = 0;
   std::string dataset_hash_;
   double bandwidth_ = 0.5;        // of the kernel, in standardized units
   EnvelopeFeatures scale_{};      // per geometry feature, for the distance
+  std::array<double, kEnvelopeTargets> factor_{{1, 1, 1, 1}};
   // The training motions: features, and per target the fitted value (peak or
   // 1 / peak), NaN where the motion did not dwell at that peak.
   std::vector<EnvelopeFeatures> x_;
