@@ -1,3 +1,8 @@
-add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp)
-target_link_libraries(twin PRIVATE twin_sim twin_limiter twin_models CLI11::CLI11 nlohmann_json::nlohmann_json
-  Threads::Threads)
+# The closed loop, wired once, for `twin plan`, plan-grid, the tests and the RSI endpoints.
+add_library(twin_closed_loop closed_loop.cpp)
+target_include_directories(twin_closed_loop PUBLIC .)
+target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter)
+
+add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp)
+target_link_libraries(twin PRIVATE twin_closed_loop twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
+  nlohmann_json::nlohmann_json Threads::Threads)

@@ -21,7 +21,8 @@ void register_record_grid(CLI::App& app);
 void register_demo(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_model(CLI::App& app);
-void register_learning(CLI::App& app);  // derive, train, evaluate
+void register_learning(CLI::App& app);  // derive, train, evaluate, coverage
+void register_plan(CLI::App& app);
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
 // record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there

@@ -1,0 +1,286 @@
+// Bounds sources, per --bounds:
+// - oracle: the derivatives of the controller's own 100 % profile of this motion,
+//   recorded on the twin (thesis chapter 4); for safe-brake, the reference
+//   Limiter's limits (the truth: the Limiter the recordings came from).
+// - artificial: the learned next-sample model applied to the recorded 100 %
+//   profile's state (figure 5-1); real: applied to the planner's own state (figure
+//   5-7). safe-brake asks limits along its own path either way, from the learned
+//   envelope (envelope.hpp), so for it artificial and real are the same.
+#include "closed_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/envelope.hpp"
+#include "twin/limiter/learned_limiter.hpp"
+#include "twin/limiter/reference_limiter.hpp"
+#include "twin/planner/safe_brake.hpp"
+#include "twin/planner/thesis_planners.hpp"
+
+namespace twin::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using models::JointVector;
+using models::kAxes;
+
+// KUKA units per SI unit of a rate or a distance (deg per rad, or mm per m).
+double kuka_scale(int axis) { return models::to_kuka(axis, 1.0) - models::to_kuka(axis, 0.0); }
+
+// The recorded 100 % profile of the motion, per cycle, SI: position and FFD
+// derivatives (thesis section 2-2) of what the twin measured under the
+// controller's own PTP.
+struct Profile {
+  std::vector<planner::State> states;
+};
+
+Profile record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
+                       const sim::JointVector& start, const sim::JointVector& target) {
+  sim::Twin twin(robot, models::barbell_payload(motion.payload_kg, motion.disc_offset_m));
+  limiter::ReferenceLimiter truth(twin.model(), robot);
+  sim::KrC4 controller(twin, truth);
+  sim::ProgramOptions program;
+  program.rest_cycles = 0;
+  const sim::ProgramResult run = controller.run(start, {target}, program);
+  if (!run.ok()) throw std::runtime_error("controller PTP failed: " + run.error);
+  Profile p;
+  std::vector<double> q(run.measured.size() + 1);
+  p.states.resize(q.size());
+  for (int i = 0; i < kAxes; ++i) {
+    q[0] = start[i];
+    for (size_t k = 0; k < run.measured.size(); ++k) q[k + 1] = run.measured[k][i];
+    const limiter::Derivatives d = limiter::derive(q, twin.options().cycle);
+    for (size_t k = 0; k < q.size(); ++k) p.states[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
+  }
+  return p;
+}
+
+// The recorded profile's next sample, as it comes (oracle).
+class OracleBounds final : public planner::BoundsSource {
+ public:
+  explicit OracleBounds(const Profile& p) : profile_(p) {}
+  limiter::Status next_bounds(const planner::State&, int steps_ahead, planner::Bounds* out) override {
+    const size_t k = std::min(profile_.states.size() - 1, next_ + steps_ahead);
+    if (steps_ahead == 0) ++next_;
+    for (int i = 0; i < kAxes; ++i) (*out)[i] = {profile_.states[k][i].v, profile_.states[k][i].a, profile_.states[k][i].j};
+    return limiter::Status::kOk;
+  }
+
+ private:
+  const Profile& profile_;
+  size_t next_ = 1;
+};
+
+// A learned next-sample model per moving axis, fed with the recorded profile's
+// state (artificial) or the planner's own (real).
+class PredictedBounds final : public planner::BoundsSource {
+ public:
+  PredictedBounds(std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models,
+                  std::array<limiter::MotionContext, kAxes> contexts, const Profile* recorded)
+      : models_(std::move(models)), contexts_(contexts), recorded_(recorded) {}
+
+  limiter::Status next_bounds(const planner::State& state, int steps_ahead, planner::Bounds* out) override {
+    const size_t k = next_;
+    if (steps_ahead == 0) ++next_;
+    const planner::State& x =
+        recorded_ ? recorded_->states[std::min(k - 1, recorded_->states.size() - 1)] : state;
+    for (int i = 0; i < kAxes; ++i) {
+      (*out)[i] = {};
+      if (!models_[i]) continue;
+      const double scale = kuka_scale(i);
+      // The jerk one cycle earlier: the recorded one, or the planner's last command.
+      const double j_previous = recorded_ ? recorded_->states[k >= 2 ? std::min(k - 2, recorded_->states.size() - 1) : 0][i].j
+                                          : previous_j_[i];
+      const limiter::AxisState s{models::to_kuka(i, x[i].q), x[i].v * scale, x[i].a * scale, x[i].j * scale,
+                                 j_previous * scale};
+      limiter::FeatureVector f;
+      limiter::make_features(contexts_[i], models_[i]->info().payload_transform, s, &f);
+      limiter::Bounds b;
+      if (const limiter::Status st = models_[i]->predict(f, &b); st != limiter::Status::kOk) return st;
+      (*out)[i] = {b.value[0] / scale, b.value[1] / scale, b.value[2] / scale};
+      if (steps_ahead == 0) previous_j_[i] = x[i].j;
+    }
+    return limiter::Status::kOk;
+  }
+
+ private:
+  std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models_;
+  std::array<limiter::MotionContext, kAxes> contexts_;
+  const Profile* recorded_;
+  size_t next_ = 1;
+  std::array<double, kAxes> previous_j_{};
+};
+
+struct Percentiles {
+  double p50 = 0, p99 = 0, max = 0;
+};
+Percentiles percentiles(std::vector<double> x) {
+  if (x.empty()) return {};
+  std::sort(x.begin(), x.end());
+  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
+  return {at(0.5), at(0.99), x.back()};
+}
+
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
+  if (spec.planner == "safe-brake") {
+    planner::SafeBrakeOptions o;
+    o.margin = spec.margin;
+    std::string why;
+    if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
+    return std::make_unique<planner::SafeBrakePlanner>(o);
+  }
+  planner::ThesisOptions thesis;
+  if (spec.q2 > 0) thesis.q2 = spec.q2;
+  std::string why;
+  if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2: " + why);
+  if (spec.planner == "thesis-one-step") return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
+  if (spec.planner == "thesis-horizon") return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
+  throw std::invalid_argument("--planner: expected safe-brake, thesis-one-step or thesis-horizon, got \"" +
+                              spec.planner + "\"");
+}
+
+}  // namespace
+
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
+  if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
+    throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
+  sim::JointVector start, target;
+  sim::validate(robot, spec.motion, &start, &target);
+  const std::unique_ptr<planner::Planner> plan = make_planner(spec);
+  const bool ours = spec.planner == "safe-brake";
+  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
+
+  ClosedLoopResult out;
+  // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
+  const Profile recorded = record_profile(robot, spec.motion, start, target);
+  out.ptp_time = (recorded.states.size() - 1) * 0.004;
+
+  // The bounds source.
+  sim::Twin bounds_twin(robot, payload);  // the planner's own copy of the physics model
+  limiter::ReferenceLimiter reference(bounds_twin.model(), robot);
+  std::unique_ptr<limiter::LearnedLimiter> envelope;
+  std::unique_ptr<planner::BoundsSource> source;
+  const std::vector<int>& axes = spec.motion.joints;
+  if (ours) {
+    if (spec.bounds == "oracle") {
+      source = std::make_unique<planner::LimiterBounds>(reference);
+    } else {
+      envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
+      source = std::make_unique<planner::LimiterBounds>(*envelope);
+    }
+  } else if (spec.bounds == "oracle") {
+    source = std::make_unique<OracleBounds>(recorded);
+  } else {
+    std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
+    std::array<limiter::MotionContext, kAxes> contexts;
+    for (int axis : axes) {
+      models[axis] = limiter::load_predictor(
+          limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis), axis);
+      limiter::MotionContext& c = contexts[axis];
+      c.axis = axis;
+      c.payload_kg = payload.mass;
+      for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start[i]);
+      c.start = c.pose_kuka[axis];
+      c.distance = models::to_kuka(axis, target[axis]) - c.start;
+      c.tool_inertia = payload.thesis_inertia;
+      c.tool_com = payload.com;
+      c.speed = 1;
+    }
+    source = std::make_unique<PredictedBounds>(std::move(models), contexts,
+                                               spec.bounds == "artificial" ? &recorded : nullptr);
+  }
+
+  // The twin in RSI mode, its truth the reference Limiter.
+  sim::Twin twin(robot, payload);
+  limiter::ReferenceLimiter truth(twin.model(), robot);
+  sim::RsiModeOptions rsi = spec.rsi;
+  rsi.seed = spec.motion.seed;
+  sim::RsiController controller(twin, truth, rsi);
+  controller.start(start);
+
+  planner::InputParameter in;
+  in.start = start;
+  in.target = target;
+  for (int axis : axes) in.active[axis] = true;
+  for (int i = 0; i < kAxes; ++i) {
+    in.current[i].q = start[i];
+    in.max_velocity[i] = robot.axes[i].rated_velocity;
+  }
+  planner::Result result = plan->begin(in);
+  const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
+  std::vector<double> cycle_us;
+  cycle_us.reserve(max_cycles);
+  std::vector<sim::JointVector> commands = {start, start, start};
+  limiter::ReferenceLimiter judge(bounds_twin.model(), robot);  // the executed motion against the truth
+  planner::OutputParameter step;
+  int finished_at = -1;
+  JointVector hold = start;
+  for (int k = 0; k < max_cycles && result == planner::Result::kWorking; ++k) {
+    const auto t0 = Clock::now();
+    result = plan->step(in, *source, &step);
+    cycle_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    if (result == planner::Result::kWorking || result == planner::Result::kFinished) {
+      in.current = step.next;
+      for (int i = 0; i < kAxes; ++i) hold[i] = step.next[i].q;
+    }
+    if (result == planner::Result::kFinished) finished_at = k + 1;
+    JointVector correction;
+    for (int i = 0; i < kAxes; ++i) correction[i] = hold[i] - start[i];
+    controller.cycle(correction);
+    commands.push_back(hold);
+    out.time.push_back(controller.time());
+    out.command.push_back(hold[axes[0]]);
+    out.measured.push_back(controller.measured_position()[axes[0]]);
+    if (controller.stopped()) break;
+  }
+  // Settle: the command stays, latency and servo catch up.
+  JointVector correction;
+  for (int i = 0; i < kAxes; ++i) correction[i] = hold[i] - start[i];
+  for (int k = 0; k < spec.settle_cycles + rsi.latency_cycles && !controller.stopped(); ++k) {
+    controller.cycle(correction);
+    commands.push_back(hold);
+  }
+  out.cycles = static_cast<int>(cycle_us.size());
+  out.planner_result = planner::to_string(result);
+  if (controller.stopped()) out.stops.push_back(controller.stop());
+  const sim::JointVector measured = controller.measured_position();
+  for (int axis : axes) {
+    out.final_error = std::max(out.final_error, std::abs(measured[axis] - target[axis]) * kuka_scale(axis));
+    out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * kuka_scale(axis));
+  }
+  out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
+  out.time_to_target = finished_at > 0 ? finished_at * 0.004 : 0;
+  out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
+  // The executed command stream against the true limits, as the monitor sees it
+  // without its jitter.
+  const double dt = 0.004;
+  for (size_t k = 3; k < commands.size(); ++k) {
+    limiter::LimiterInput li;
+    li.q = commands[k];
+    limiter::Limits lim;
+    if (judge.limits(li, &lim) != limiter::Status::kOk) continue;
+    for (int axis : axes) {
+      const double v = (commands[k][axis] - commands[k - 1][axis]) / dt;
+      const double a = (commands[k][axis] - 2 * commands[k - 1][axis] + commands[k - 2][axis]) / (dt * dt);
+      const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
+                        commands[k - 3][axis]) / (dt * dt * dt);
+      const double ratios[] = {std::abs(v) / lim.axis[axis].velocity, std::abs(a) / lim.axis[axis].accel_towards(a),
+                               std::abs(j) / lim.axis[axis].jerk};
+      for (int q = 0; q < 3; ++q)
+        if (ratios[q] > out.max_limit_ratio) {
+          out.max_limit_ratio = ratios[q];
+          out.max_limit = std::string(models::axis_name(axis)) + " " + sim::to_string(static_cast<sim::Limit>(q));
+        }
+    }
+  }
+  const Percentiles p = percentiles(cycle_us);
+  out.cycle_us_p50 = p.p50;
+  out.cycle_us_p99 = p.p99;
+  out.cycle_us_max = p.max;
+  return out;
+}
+
+}  // namespace twin::app

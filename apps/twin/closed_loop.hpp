@@ -1,0 +1,52 @@
+// The closed loop, wired once: a planner streams a motion into the emulated KR C4
+// in RSI correction mode, one 4 ms command at a time, against the twin's truth
+// (the reference Limiter) and its controlled stops. `twin plan` runs it in
+// process; the RSI endpoints reuse it.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "twin/planner/planner.hpp"
+#include "twin/sim/experiment.hpp"
+#include "twin/sim/rsi_mode.hpp"
+
+namespace twin::app {
+
+struct ClosedLoopSpec {
+  sim::ExperimentSpec motion;            // joints, pose, payload, start, target, seed
+  std::string planner = "safe-brake";    // or thesis-one-step, thesis-horizon
+  // Where the planner's bounds come from (see closed_loop.cpp): oracle, artificial
+  // or real.
+  std::string bounds = "real";
+  std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
+  double q2 = 0;                         // thesis planners' Q2 (0 = their default)
+  double margin = 0.975;                 // safe-brake: share of the limits planned for
+  sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
+  int settle_cycles = 50;                // after the last command, before the final error
+};
+
+struct ClosedLoopResult {
+  bool reached = false;
+  std::string planner_result;            // the planner's last Result
+  std::vector<sim::ControlledStop> stops;
+  double time_to_target = 0;             // s, commands until the planner finished
+  double ptp_time = 0;                   // s, the controller's own 100 % PTP
+  double time_ratio = 0;
+  double final_error = 0;                // deg or mm, largest over the moving axes, measured at rest
+  double final_command_error = 0;        // deg or mm, the last command against the target
+  double max_limit_ratio = 0;            // executed |v|, |a|, |j| (command differences) over the true limits
+  std::string max_limit;                 // which axis and limit that was
+  double cycle_us_p50 = 0, cycle_us_p99 = 0, cycle_us_max = 0;  // planner step incl. bounds
+  int cycles = 0;
+  // Per cycle, for plots: time, command and measured position of the first moving axis (SI).
+  std::vector<double> time, command, measured;
+};
+
+// The learned models `spec` needs (the envelope, or the conservative next-sample
+// model) must be in spec.model_dir; `twin plan` trains them on first use.
+// Throws std::invalid_argument naming the bad option.
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
+
+}  // namespace twin::app
