@@ -1,7 +1,14 @@
 // twin plan: one motion in closed loop, a planner streaming into the emulated KR C4.
 #include <cstdio>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
@@ -29,7 +36,8 @@ nlohmann::json closed_loop_json(const ClosedLoopResult& r) {
           {"cycle_us_max", r.cycle_us_max}};
 }
 
-void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec) {
+// `with_q2`: plan-grid takes a list of Q2 values instead.
+void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 = true) {
   cmd->add_option("--planner", spec->planner, "safe-brake (ours), thesis-one-step or thesis-horizon")
       ->capture_default_str();
   cmd->add_option("--bounds", spec->bounds,
@@ -42,7 +50,7 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec) {
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
   cmd->add_option("--latency", spec->rsi.latency_cycles, "RSI latency, cycles")->capture_default_str();
-  cmd->add_option("--q2", spec->q2, "thesis planners: the velocity weight Q2 (default theirs)");
+  if (with_q2) cmd->add_option("--q2", spec->q2, "thesis planners: the velocity weight Q2 (default theirs)");
 }
 
 // The learned models a closed loop needs, trained on the default dataset where
@@ -91,6 +99,224 @@ void register_plan(CLI::App& app) {
                   r.final_error, r.final_command_error, r.max_limit_ratio, r.max_limit.c_str());
       std::printf("  planner step incl. bounds: p50 %.1f us  p99 %.1f us  max %.1f us (%d cycles)\n", r.cycle_us_p50,
                   r.cycle_us_p99, r.cycle_us_max, r.cycles);
+    });
+  });
+}
+
+}  // namespace twin::app
+
+namespace twin::app {
+namespace {
+
+struct GridRun {
+  std::string planner;
+  double q2 = 0;
+  int axis = 0;
+  std::string pose;
+  double payload = 0;
+  std::uint64_t seed = 0;
+  ClosedLoopResult result;
+  std::string error;
+};
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(item);
+  return out;
+}
+
+// One markdown table: rows poses, columns payloads; cells from `cell`.
+template <typename Cell>
+std::string table(const std::vector<const GridRun*>& runs, const std::vector<double>& payloads, Cell cell) {
+  std::string md = "| pose |";
+  for (double p : payloads) md += " " + std::to_string(static_cast<int>(p)) + " kg |";
+  md += "\n|---|";
+  for (size_t k = 0; k < payloads.size(); ++k) md += "---|";
+  md += "\n";
+  for (const std::string& pose : sim::pose_names()) {
+    md += "| " + pose + " |";
+    for (double p : payloads) {
+      std::vector<const GridRun*> here;
+      for (const GridRun* r : runs)
+        if (r->pose == pose && r->payload == p) here.push_back(r);
+      md += " " + (here.empty() ? std::string("") : cell(here)) + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+}  // namespace
+
+void register_plan_grid(CLI::App& app) {
+  auto* cmd = app.add_subcommand("plan-grid", "closed-loop runs over the grid (or its test split): thesis tables 4-1 and 4-2, "
+                                              "and time ratios for ours");
+  struct Options {
+    std::string planners = "safe-brake,thesis-one-step";
+    std::string q2 = "1,10,100,1000,10000";
+    std::string split = "test";
+    std::string joints = "A1,A2,A3,A4,A5,A6,E1";
+    int seeds = 1;
+    std::string out = "out/plan-grid";
+    int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    ClosedLoopSpec spec;
+    bool json = false;
+  };
+  auto* o = new Options;
+  cmd->add_option("--planners", o->planners, "planners to run")->capture_default_str();
+  cmd->add_option("--q2", o->q2, "Q2 values for the thesis planners (table 4-1/4-2)")->capture_default_str();
+  cmd->add_option("--split", o->split, "test (payloads 6 and 76 kg, table 3-1) or all (table 2-7)")
+      ->capture_default_str();
+  cmd->add_option("--joint", o->joints, "axes")->capture_default_str();
+  cmd->add_option("--seeds", o->seeds, "seeds per motion (the monitor's jitter)")->capture_default_str();
+  cmd->add_option("--out", o->out, "folder for runs.csv and tables.md")->capture_default_str();
+  cmd->add_option("--jobs", o->jobs, "parallel workers")->capture_default_str();
+  add_closed_loop_options(cmd, &o->spec, false);
+  cmd->add_flag("--json", o->json, "print one JSON summary line last");
+  cmd->callback([o] {
+    guarded("plan-grid", [&] {
+      if (o->split != "test" && o->split != "all")
+        throw std::invalid_argument("--split: expected test or all, got \"" + o->split + "\"");
+      if (o->seeds < 1) throw std::invalid_argument("--seeds: expected >= 1");
+      if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
+      const std::vector<int> axes = parse_joints(o->joints);
+      std::vector<GridRun> runs;
+      for (const std::string& planner : split_list(o->planners)) {
+        std::vector<double> q2s = {0};
+        if (planner != "safe-brake") {
+          q2s.clear();
+          for (const std::string& q : split_list(o->q2)) q2s.push_back(std::stod(q));
+        }
+        for (double q2 : q2s)
+          for (int axis : axes)
+            for (const std::string& pose : sim::pose_names())
+              for (double payload : sim::grid_payloads(pose)) {
+                if (o->split == "test" && payload != 6 && payload != 76) continue;
+                for (int s = 1; s <= o->seeds; ++s) runs.push_back({planner, q2, axis, pose, payload,
+                                                                     static_cast<std::uint64_t>(s), {}, {}});
+              }
+      }
+      // Models first (once, not in every worker).
+      for (const std::string& planner : split_list(o->planners)) {
+        ClosedLoopSpec spec = o->spec;
+        spec.planner = planner;
+        spec.motion.joints = axes;
+        ensure_models(spec);
+      }
+      const models::RobotDescription robot = models::load_default_robot();
+      std::atomic<size_t> next{0}, done{0};
+      std::mutex report;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto worker = [&] {
+        for (size_t k; (k = next++) < runs.size();) {
+          GridRun& run = runs[k];
+          ClosedLoopSpec spec = o->spec;
+          spec.planner = run.planner;
+          spec.q2 = run.q2;
+          spec.motion.joints = {run.axis};
+          spec.motion.pose = run.pose;
+          spec.motion.payload_kg = run.payload;
+          spec.motion.seed = run.seed;
+          try {
+            run.result = run_closed_loop(robot, spec);
+          } catch (const std::exception& e) {
+            run.error = e.what();
+          }
+          std::lock_guard<std::mutex> lock(report);
+          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          std::fprintf(stderr, "\r%zu/%zu runs  %.0f s", ++done, runs.size(), s);
+        }
+      };
+      std::vector<std::thread> threads;
+      for (int t = 0; t < o->jobs; ++t) threads.emplace_back(worker);
+      for (auto& t : threads) t.join();
+      std::fprintf(stderr, "\n");
+      for (const GridRun& r : runs)
+        if (!r.error.empty()) throw std::runtime_error(r.planner + " " + models::axis_name(r.axis) + " " + r.pose + ": " + r.error);
+
+      fs::create_directories(o->out);
+      std::string csv = "planner,q2,axis,pose,payload_kg,seed,reached,stops,stop_reason,planner_result,time_ratio,"
+                        "final_error,final_command_error,max_limit_ratio,cycle_us_p99,cycle_us_max\n";
+      char buf[512];
+      for (const GridRun& r : runs) {
+        const ClosedLoopResult& x = r.result;
+        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f\n",
+                      r.planner.c_str(), r.q2, models::axis_name(r.axis), r.pose.c_str(), r.payload,
+                      static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
+                      x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
+                      x.final_error, x.final_command_error, x.max_limit_ratio, x.cycle_us_p99, x.cycle_us_max);
+        csv += buf;
+      }
+      limiter::write_file_atomically(o->out + "/runs.csv", csv);
+
+      // Tables per planner (and Q2) and axis.
+      std::string md = "# Closed-loop runs (`twin plan-grid`)\n\nBounds: " + o->spec.bounds + "; split: " + o->split +
+                       "; seeds per motion: " + std::to_string(o->seeds) + ".\n";
+      nlohmann::json summary = {{"runs", runs.size()}, {"out", o->out}, {"planners", nlohmann::json::object()}};
+      std::map<std::string, std::vector<const GridRun*>> groups;
+      for (const GridRun& r : runs) {
+        std::snprintf(buf, sizeof buf, "%s%s", r.planner.c_str(),
+                      r.planner == "safe-brake" ? "" : (" Q2=" + std::to_string(static_cast<long>(r.q2))).c_str());
+        groups[buf].push_back(&r);
+      }
+      for (const auto& [name, group] : groups) {
+        size_t reached = 0, stops = 0;
+        double worst_ratio = 0, worst_error = 0, worst_p99 = 0, worst_max = 0, sum_ratio = 0;
+        for (const GridRun* r : group) {
+          reached += r->result.reached;
+          stops += r->result.stops.size();
+          if (r->result.reached) {
+            worst_ratio = std::max(worst_ratio, r->result.time_ratio);
+            sum_ratio += r->result.time_ratio;
+            worst_error = std::max(worst_error, r->result.final_error);
+          }
+          worst_p99 = std::max(worst_p99, r->result.cycle_us_p99);
+          worst_max = std::max(worst_max, r->result.cycle_us_max);
+        }
+        summary["planners"][name] = {{"runs", group.size()}, {"reached", reached}, {"stops", stops},
+                                     {"time_ratio_mean", reached ? sum_ratio / reached : 0},
+                                     {"time_ratio_max", worst_ratio}, {"final_error_max", worst_error},
+                                     {"cycle_us_p99_max", worst_p99}, {"cycle_us_max", worst_max}};
+        md += "\n## " + name + ": " + std::to_string(reached) + " of " + std::to_string(group.size()) +
+              " reached, " + std::to_string(stops) + " controlled stops\n";
+        for (int axis : axes) {
+          std::vector<const GridRun*> mine;
+          std::vector<double> payloads;
+          for (const GridRun* r : group)
+            if (r->axis == axis) {
+              mine.push_back(r);
+              if (std::find(payloads.begin(), payloads.end(), r->payload) == payloads.end()) payloads.push_back(r->payload);
+            }
+          std::sort(payloads.begin(), payloads.end());
+          const bool ours = name == "safe-brake";
+          md += std::string("\n### ") + models::axis_name(axis) + (ours ? ": time ratio to the controller's PTP (mean) / runs reached\n\n"
+                                                                      : ": mean end offset (deg or mm) / successful runs\n\n");
+          md += table(mine, payloads, [ours](const std::vector<const GridRun*>& here) {
+            double sum = 0;
+            int ok = 0;
+            for (const GridRun* r : here) {
+              ok += r->result.reached;
+              sum += ours ? (r->result.reached ? r->result.time_ratio : 0) : r->result.final_command_error;
+            }
+            char cell[64];
+            if (ours) std::snprintf(cell, sizeof cell, "%.3f / %d of %zu", ok ? sum / ok : 0.0, ok, here.size());
+            else std::snprintf(cell, sizeof cell, "%.2f / %d of %zu", sum / here.size(), ok, here.size());
+            return std::string(cell);
+          });
+        }
+      }
+      limiter::write_file_atomically(o->out + "/tables.md", md);
+      if (o->json) std::cout << summary.dump() << std::endl;
+      else {
+        for (const auto& [name, s] : summary["planners"].items())
+          std::printf("%s: %d of %d reached, %d stops, time ratio mean %.4f max %.4f, final error max %.2e, cycle p99 max %.1f us\n",
+                      name.c_str(), s["reached"].get<int>(), s["runs"].get<int>(), s["stops"].get<int>(),
+                      s["time_ratio_mean"].get<double>(), s["time_ratio_max"].get<double>(),
+                      s["final_error_max"].get<double>(), s["cycle_us_p99_max"].get<double>());
+        std::printf("plan-grid: %s/runs.csv and %s/tables.md\n", o->out.c_str(), o->out.c_str());
+      }
     });
   });
 }
