@@ -7,6 +7,9 @@ twin_add_test(chapter2_findings_test chapter2_findings_test.cpp)
 target_link_libraries(chapter2_findings_test PRIVATE twin_sim)
 
 twin_add_test(learned_limiter_test learned_limiter_test.cpp)
-target_link_libraries(learned_limiter_test PRIVATE twin_sim twin_limiter)
+target_link_libraries(learned_limiter_test PRIVATE twin_closed_loop twin_sim twin_limiter)
+
+twin_add_test(closed_loop_test closed_loop_test.cpp)
+target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <unistd.h>
 
+#include "closed_loop.hpp"
 #include "mujoco_test_env.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
@@ -116,6 +117,34 @@ TEST_F(LearnedLimiter, TheTwinHostsTheLearnedEnvelopeWithinFivePercentOfTheRefer
           EXPECT_NEAR(ratio, 1.0, 0.05);
         }
       }
+}
+
+// The target, small but real: the test split of A1 and A2, real state
+// update with the learned envelope, two seeds each.
+TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeReachesEveryHeldOutMotion) {
+  int runs = 0;
+  double worst = 0;
+  for (int axis : {0, 1})
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : {6.0, 76.0})
+        for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+          app::ClosedLoopSpec spec;
+          spec.motion.joints = {axis};
+          spec.motion.pose = pose;
+          spec.motion.payload_kg = payload;
+          spec.motion.seed = seed;
+          spec.bounds = "real";
+          spec.model_dir = models_dir();
+          const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
+          SCOPED_TRACE(std::string(models::axis_name(axis)) + " " + pose + " " + std::to_string(payload));
+          EXPECT_TRUE(r.reached) << r.planner_result;
+          EXPECT_TRUE(r.stops.empty()) << (r.stops.empty() ? "" : r.stops[0].describe());
+          EXPECT_LE(r.time_ratio, 1.05);
+          EXPECT_LT(r.final_error, 1e-3);
+          worst = std::max(worst, r.time_ratio);
+          ++runs;
+        }
+  std::printf("[ measured ] safe-brake on the learned envelope: %d held-out runs, worst time ratio %.4f\n", runs, worst);
 }
 
 TEST_F(LearnedLimiter, ChosenByName) {

@@ -8,6 +8,7 @@
 #include <map>
 #include <unistd.h>
 
+#include "closed_loop.hpp"
 #include "commands.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/models/robot.hpp"
@@ -81,6 +82,47 @@ nlohmann::json bench_learning(const std::string& data, const std::string& joints
   return out;
 }
 
+// safe-brake's cycle (planner step with its bounds) over whole closed-loop runs,
+// pooled: every single-axis motion of the test split, and 7-axis motions.
+nlohmann::json bench_planner(const models::RobotDescription& robot, bool print) {
+  ClosedLoopSpec base;
+  base.bounds = "real";
+  ensure_models([&] {
+    ClosedLoopSpec s = base;
+    s.motion.joints = {0, 1, 2, 3, 4, 5, 6};
+    return s;
+  }());
+  std::vector<double> one_axis, seven_axes;
+  for (int axis = 0; axis < models::kAxes; ++axis)
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : {6.0, 76.0}) {
+        ClosedLoopSpec spec = base;
+        spec.motion.joints = {axis};
+        spec.motion.pose = pose;
+        spec.motion.payload_kg = payload;
+        const ClosedLoopResult r = run_closed_loop(robot, spec);
+        one_axis.insert(one_axis.end(), r.cycle_us.begin(), r.cycle_us.end());
+      }
+  for (double payload : {6.0, 76.0, 176.0}) {
+    ClosedLoopSpec spec = base;
+    spec.motion.joints = {0, 1, 2, 3, 4, 5, 6};
+    spec.motion.pose = "transp";
+    spec.motion.payload_kg = payload;
+    spec.motion.target_kuka = {0, -100, 90, -90, -60, 90, -3000};
+    const ClosedLoopResult r = run_closed_loop(robot, spec);
+    seven_axes.insert(seven_axes.end(), r.cycle_us.begin(), r.cycle_us.end());
+  }
+  const Percentiles a = percentiles(one_axis), b = percentiles(seven_axes);
+  if (print) {
+    std::printf("safe-brake cycle incl. bounds, 1 axis (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                one_axis.size(), a.p50, a.p99, a.max);
+    std::printf("safe-brake cycle incl. bounds, 7 axes (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                seven_axes.size(), b.p50, b.p99, b.max);
+  }
+  return {{"one_axis", {{"cycles", one_axis.size()}, {"p50_us", a.p50}, {"p99_us", a.p99}, {"max_us", a.max}}},
+          {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}}};
+}
+
 }  // namespace
 
 void register_bench(CLI::App& app) {
@@ -89,6 +131,7 @@ void register_bench(CLI::App& app) {
     int repeat = 20;
     bool grid = false;
     bool learning = false;
+    bool planner = false;
     int predictions = 20000;
     std::string data;
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
@@ -99,6 +142,9 @@ void register_bench(CLI::App& app) {
   cmd->add_flag("--grid", o->grid, "also time `record-grid` for all 7 axes (about a minute)");
   cmd->add_flag("--learning", o->learning,
                 "also time training every model on the whole grid of each axis, and single predictions");
+  cmd->add_flag("--planner", o->planner,
+                "also time safe-brake's cycle (bounds included) in closed loop: the test split's single-axis motions, "
+                "and 7-axis motions");
   cmd->add_option("--predictions", o->predictions, "timed single predictions per model (--learning)")
       ->capture_default_str();
   cmd->add_option("--data", o->data, "recordings for --learning (default: the thesis grid, recorded on first use)");
@@ -173,6 +219,7 @@ void register_bench(CLI::App& app) {
         if (!o->json) std::printf("record-grid, all 7 axes (238 experiments): %.1f s wall\n", wall);
       }
       if (o->learning) summary["learning"] = bench_learning(o->data, o->joints, o->predictions, !o->json);
+      if (o->planner) summary["planner"] = bench_planner(robot, !o->json);
       if (o->json) std::cout << summary.dump() << std::endl;
     });
   });

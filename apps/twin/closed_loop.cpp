@@ -209,7 +209,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     in.current[i].q = start[i];
     in.max_velocity[i] = robot.axes[i].rated_velocity;
   }
-  planner::Result result = plan->begin(in);
+  planner::Result result = plan->begin(in, *source);
   const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
   std::vector<double> cycle_us;
   cycle_us.reserve(max_cycles);
@@ -280,6 +280,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.cycle_us_p50 = p.p50;
   out.cycle_us_p99 = p.p99;
   out.cycle_us_max = p.max;
+  out.cycle_us = std::move(cycle_us);
   return out;
 }
 

@@ -39,6 +39,7 @@ struct ClosedLoopResult {
   double max_limit_ratio = 0;            // executed |v|, |a|, |j| (command differences) over the true limits
   std::string max_limit;                 // which axis and limit that was
   double cycle_us_p50 = 0, cycle_us_p99 = 0, cycle_us_max = 0;  // planner step incl. bounds
+  std::vector<double> cycle_us;          // every cycle's, for pooled percentiles
   int cycles = 0;
   // Per cycle, for plots: time, command and measured position of the first moving axis (SI).
   std::vector<double> time, command, measured;

@@ -95,4 +95,10 @@ struct LearningOptions {
 };
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
 
+struct ClosedLoopSpec;
+// Trains the learned models a closed loop needs on the default dataset where
+// spec.model_dir has none (the envelope for safe-brake, the conservative
+// next-sample model for the thesis planners).
+void ensure_models(const ClosedLoopSpec& spec);
+
 }  // namespace twin::app

@@ -50,6 +50,8 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
   cmd->add_option("--latency", spec->rsi.latency_cycles, "RSI latency, cycles")->capture_default_str();
+  cmd->add_flag("!--no-monitor", spec->rsi.monitor,
+                "no controlled stops: the planner alone decides (the thesis's chapter 4 simulations)");
   if (with_q2) cmd->add_option("--q2", spec->q2, "thesis planners: the velocity weight Q2 (default theirs)");
 }
 
@@ -253,7 +255,8 @@ void register_plan_grid(CLI::App& app) {
 
       // Tables per planner (and Q2) and axis.
       std::string md = "# Closed-loop runs (`twin plan-grid`)\n\nBounds: " + o->spec.bounds + "; split: " + o->split +
-                       "; seeds per motion: " + std::to_string(o->seeds) + ".\n";
+                       "; seeds per motion: " + std::to_string(o->seeds) + "; the controller's monitor: " +
+                       (o->spec.rsi.monitor ? "on" : "off") + ".\n";
       nlohmann::json summary = {{"runs", runs.size()}, {"out", o->out}, {"planners", nlohmann::json::object()}};
       std::map<std::string, std::vector<const GridRun*>> groups;
       for (const GridRun& r : runs) {

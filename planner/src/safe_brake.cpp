@@ -68,6 +68,12 @@ Result SafeBrakePlanner::begin(const InputParameter& input) {
   return Result::kWorking;
 }
 
+Result SafeBrakePlanner::begin(const InputParameter& input, BoundsSource& bounds) {
+  const Result r = begin(input);
+  if (r != Result::kWorking || finished_) return r;
+  return read_limits(bounds);
+}
+
 Result SafeBrakePlanner::read_limits(BoundsSource& bounds) {
   JointVector target;
   for (int i = 0; i < kAxes; ++i) target[i] = start_[i] + delta_[i];

@@ -5,9 +5,24 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <atomic>
+#include <new>
 #include <random>
 
 #include "twin/planner/safe_brake.hpp"
+
+// Counts heap allocations while armed: a step must make none.
+namespace {
+std::atomic<bool> g_count{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t size) {
+  if (g_count) ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace twin::planner {
 namespace {
@@ -147,6 +162,29 @@ TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
     EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
     EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
   }
+}
+
+TEST(SafeBrake, StepsAllocateNothingOnceBegun) {
+  PoseLimiter truth(2.0, 5.0, 40.0, 0.7, 0.3);
+  LimiterBounds bounds(truth);
+  SafeBrakePlanner planner;
+  InputParameter in;
+  in.active = {true, true, false, false, false, false, false};
+  in.target[0] = 1.2;
+  in.target[1] = -0.7;
+  ASSERT_EQ(planner.begin(in, bounds), Result::kWorking);
+  OutputParameter out;
+  Result r = Result::kWorking;
+  g_allocations = 0;
+  g_count = true;
+  int cycles = 0;
+  while (r == Result::kWorking && cycles++ < 5000) {
+    r = planner.step(in, bounds, &out);
+    in.current = out.next;
+  }
+  g_count = false;
+  EXPECT_EQ(r, Result::kFinished);
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 TEST(SafeBrake, ABoundsSourceThatFailsIsAResultNotAnException) {

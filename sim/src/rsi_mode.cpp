@@ -62,6 +62,7 @@ void RsiController::start(const JointVector& q) {
 }
 
 void RsiController::monitor(const JointVector& c0) {
+  if (!options_.monitor) return;
   const size_t n = commands_.size();
   // The three commands before this one (the start pose before RSI began).
   const JointVector& c1 = commands_[(arrived_ + n - 2) % n];

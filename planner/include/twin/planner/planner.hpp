@@ -102,6 +102,9 @@ class Planner {
   virtual const char* name() const = 0;
   // Called once before a motion's first step (may allocate).
   virtual Result begin(const InputParameter& input) = 0;
+  // The same, with the bounds source at hand: a planner that reads its bounds
+  // along the whole motion does it here, off the 4 ms path.
+  virtual Result begin(const InputParameter& input, BoundsSource& /*bounds*/) { return begin(input); }
   // One cycle. No allocation, no exception.
   virtual Result step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) = 0;
 };

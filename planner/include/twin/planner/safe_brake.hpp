@@ -54,8 +54,9 @@ class SafeBrakePlanner final : public Planner {
   explicit SafeBrakePlanner(const SafeBrakeOptions& options = {});
   const char* name() const override { return "safe-brake"; }
   Result begin(const InputParameter& input) override;
-  // The first step asks `bounds` for the limits along the path (begin_motion,
-  // then limits at path_samples poses); later steps do not ask again.
+  // Also reads the limits along the path from `bounds` (begin_motion, then limits
+  // at path_samples poses). Without it the first step does.
+  Result begin(const InputParameter& input, BoundsSource& bounds) override;
   Result step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) override;
 
  private:

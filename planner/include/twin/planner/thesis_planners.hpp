@@ -166,6 +166,7 @@ class ThesisCore;
 class ThesisPlannerBase : public Planner {
  public:
   ~ThesisPlannerBase() override;
+  using Planner::begin;
   Result begin(const InputParameter& input) override;
   Result step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) override;
   const ThesisDiagnostics& diagnostics() const;

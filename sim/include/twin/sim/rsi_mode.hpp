@@ -39,6 +39,9 @@ struct RsiModeOptions {
   double monitor_jitter = 0.005;
   // Share above a limit the monitor lets pass before it stops (0 = none).
   double tolerance = 0.0;
+  // Off: no controlled stops at all, the planner alone decides (as the thesis's
+  // chapter 4 simulations ran, without a controller).
+  bool monitor = true;
   std::uint64_t seed = 1;
   bool IsValid(std::string* why) const;
 };

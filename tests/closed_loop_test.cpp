@@ -1,0 +1,95 @@
+// The closed loop: planners streaming into the emulated KR C4 in RSI mode, the
+// twin's reference Limiter as the truth and its monitor stopping what exceeds it.
+#include <gtest/gtest.h>
+
+#include "closed_loop.hpp"
+#include "mujoco_test_env.hpp"
+
+namespace twin::app {
+namespace {
+
+class ClosedLoop : public twin::testing::MujocoTest {
+ protected:
+  static const models::RobotDescription& robot() {
+    static const models::RobotDescription r = models::load_default_robot();
+    return r;
+  }
+  static ClosedLoopSpec motion(std::vector<int> joints, const std::string& pose, double payload, std::uint64_t seed) {
+    ClosedLoopSpec spec;
+    spec.motion.joints = std::move(joints);
+    spec.motion.pose = pose;
+    spec.motion.payload_kg = payload;
+    spec.motion.seed = seed;
+    spec.bounds = "oracle";
+    return spec;
+  }
+};
+
+TEST_F(ClosedLoop, SafeBrakeReachesTheTargetWithoutStopsNearThePtpTime) {
+  for (const auto& [axis, pose, payload] : {std::tuple{0, "transp", 76.0}, std::tuple{1, "conf1", 6.0},
+                                           std::tuple{2, "conf2", 176.0}, std::tuple{6, "shorter", 76.0}}) {
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const ClosedLoopResult r = run_closed_loop(robot(), motion({axis}, pose, payload, seed));
+      SCOPED_TRACE(std::string(models::axis_name(axis)) + " " + pose);
+      EXPECT_TRUE(r.reached) << r.planner_result;
+      EXPECT_TRUE(r.stops.empty()) << (r.stops.empty() ? "" : r.stops[0].describe());
+      EXPECT_LT(r.final_error, 1e-3);
+      EXPECT_LE(r.time_ratio, 1.05);
+      EXPECT_LT(r.max_limit_ratio, 1.0) << r.max_limit;
+      if (seed == 1)
+        std::printf("[ measured ] safe-brake, oracle, %s %s %.0f kg: time ratio %.4f, final error %.1e, limit ratio %.4f\n",
+                    models::axis_name(axis), pose, payload, r.time_ratio, r.final_error, r.max_limit_ratio);
+    }
+  }
+}
+
+TEST_F(ClosedLoop, SynchronizedMultiAxisMotions) {
+  ClosedLoopSpec spec = motion({0, 1, 2}, "transp", 76, 1);
+  spec.motion.target_kuka = {60, -100, 100};
+  ClosedLoopResult r = run_closed_loop(robot(), spec);
+  std::printf("[ measured ] safe-brake, A1+A2+A3: reached %d, time ratio %.4f to the controller's multi-axis PTP\n",
+              r.reached, r.time_ratio);
+  EXPECT_TRUE(r.reached) << r.planner_result;
+  EXPECT_TRUE(r.stops.empty());
+  EXPECT_LE(r.time_ratio, 1.10);
+  spec = motion({0, 1, 2, 3, 4, 5, 6}, "transp", 176, 2);
+  spec.motion.target_kuka = {0, -100, 90, -90, -60, 90, -3000};
+  r = run_closed_loop(robot(), spec);
+  std::printf("[ measured ] safe-brake, all 7 axes: reached %d, time ratio %.4f\n", r.reached, r.time_ratio);
+  EXPECT_TRUE(r.reached) << r.planner_result;
+  EXPECT_TRUE(r.stops.empty());
+  EXPECT_LE(r.time_ratio, 1.10);
+}
+
+TEST_F(ClosedLoop, TheSameSeedGivesTheSameRun) {
+  const ClosedLoopResult a = run_closed_loop(robot(), motion({0}, "shorter", 6, 5));
+  const ClosedLoopResult b = run_closed_loop(robot(), motion({0}, "shorter", 6, 5));
+  EXPECT_EQ(a.command, b.command);
+  EXPECT_EQ(a.measured, b.measured);
+}
+
+TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw) {
+  // Chapter 4: on the recorded 100 % profile as bounds, the one-step problem
+  // tracks the profile at its limits; the monitor stops it or it runs infeasible.
+  // Either way it is reported, never thrown.
+  ClosedLoopSpec spec = motion({0}, "transp", 76, 1);
+  spec.planner = "thesis-one-step";
+  const ClosedLoopResult r = run_closed_loop(robot(), spec);
+  std::printf("[ measured ] thesis-one-step, oracle, A1 transp 76 kg: reached %d, planner %s, %zu stop(s)%s%s\n",
+              r.reached, r.planner_result.c_str(), r.stops.size(), r.stops.empty() ? "" : ": ",
+              r.stops.empty() ? "" : r.stops[0].describe().c_str());
+  EXPECT_FALSE(r.reached);
+  EXPECT_TRUE(!r.stops.empty() || r.planner_result == "infeasible");
+}
+
+TEST_F(ClosedLoop, BadOptionsAreRefused) {
+  ClosedLoopSpec spec = motion({0}, "transp", 76, 1);
+  spec.planner = "rrt";
+  EXPECT_THROW(run_closed_loop(robot(), spec), std::invalid_argument);
+  spec = motion({0}, "transp", 76, 1);
+  spec.bounds = "psychic";
+  EXPECT_THROW(run_closed_loop(robot(), spec), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace twin::app
