@@ -110,5 +110,18 @@ printf '{"format": "twin-bounds-model 1", "kind": "xgb", "axis": "A1"}' > "$dir/
 check "evaluate: a broken cached model is retrained, and says so" grep -q "retraining" "$dir/err"
 check "evaluate: ... and replaced" grep -q '"axis":"E1"' "$dir/models/xgb/E1.json"
 
+# Closed loop: one motion, then a small grid (oracle bounds need no models).
+"$twin" plan --joint A1 --pose shorter --payload 6 --bounds oracle --json > "$dir/plan.json"
+for key in reached stops stop_reasons time_ratio final_error max_limit_ratio cycle_us_p50 cycle_us_p99 cycle_us_max; do
+  check "plan --json has $key" grep -q "\"$key\"" "$dir/plan.json"
+done
+check "plan: reached without stops" grep -q '"reached":true.*"stops":0' "$dir/plan.json"
+refused "plan: unknown planner" "--planner" plan --planner rrt
+refused "plan: unknown bounds" "--bounds" plan --bounds psychic
+"$twin" plan-grid --joint A1 --planners safe-brake --bounds oracle --out "$dir/pg" --json > "$dir/pg.json" 2> /dev/null
+check "plan-grid: a CSV row per run (8 motions of the test split)" test "$(grep -c '^safe-brake' "$dir/pg/runs.csv")" -eq 8
+check "plan-grid: the tables" grep -q "time ratio to the controller's PTP" "$dir/pg/tables.md"
+check "plan-grid: all reached" grep -q '"reached":8' "$dir/pg.json"
+
 echo "cli: $passes passed, $failures failed"
 test "$failures" -eq 0
