@@ -144,9 +144,14 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
 
 }  // namespace
 
-ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
+void validate(const ClosedLoopSpec& spec) {
   if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
     throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
+  make_planner(spec);
+}
+
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
+  validate(spec);
   sim::JointVector start, target;
   sim::validate(robot, spec.motion, &start, &target);
   const std::unique_ptr<planner::Planner> plan = make_planner(spec);

@@ -45,6 +45,10 @@ struct ClosedLoopResult {
   std::vector<double> time, command, measured;
 };
 
+// Throws std::invalid_argument naming --planner or --bounds when unknown (cheap:
+// before any model is trained or motion recorded).
+void validate(const ClosedLoopSpec& spec);
+
 // The learned models `spec` needs (the envelope, or the conservative next-sample
 // model) must be in spec.model_dir; `twin plan` trains them on first use.
 // Throws std::invalid_argument naming the bad option.

@@ -85,6 +85,8 @@ void register_plan(CLI::App& app) {
     guarded("plan", [&] {
       finish_motion_options(motion);
       spec->motion = motion->spec;
+      validate(*spec);
+      sim::validate(models::load_default_robot(), spec->motion);
       ensure_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);
       const nlohmann::json j = closed_loop_json(r);
@@ -200,7 +202,12 @@ void register_plan_grid(CLI::App& app) {
                                                                      static_cast<std::uint64_t>(s), {}, {}});
               }
       }
-      // Models first (once, not in every worker).
+      // Options, then the models (once, not in every worker).
+      for (const std::string& planner : split_list(o->planners)) {
+        ClosedLoopSpec spec = o->spec;
+        spec.planner = planner;
+        validate(spec);
+      }
       for (const std::string& planner : split_list(o->planners)) {
         ClosedLoopSpec spec = o->spec;
         spec.planner = planner;
