@@ -1,5 +1,5 @@
 # Shared test support, and the cross-folder tests of chapter 2's findings.
-add_library(twin_test_support OBJECT support/mujoco_test_env.cpp)
+add_library(twin_test_support OBJECT support/mujoco_test_env.cpp support/allocation_counter.cpp)
 target_include_directories(twin_test_support PUBLIC support)
 target_link_libraries(twin_test_support PUBLIC twin_models GTest::gtest)
 

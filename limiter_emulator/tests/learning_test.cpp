@@ -13,24 +13,13 @@
 #include <random>
 #include <unistd.h>
 
+#include "allocation_counter.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/limiter/training.hpp"
 
-// Counts heap allocations while armed: prediction must make none.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace twin::limiter {
 namespace {
@@ -383,11 +372,13 @@ TEST_F(LearningTest, PredictionAllocatesNothing) {
   for (ModelKind kind : all_model_kinds()) {
     const auto model = train_predictor(kind, d, d.rows(false), small_training());
     Bounds b;
-    g_allocations = 0;
-    g_count_allocations = true;
-    for (size_t r = 0; r < d.x.size(); r += 3) model->predict(d.x[r], &b);
-    g_count_allocations = false;
-    EXPECT_EQ(g_allocations.load(), 0) << to_string(kind);
+    long allocations;
+    {
+      twin::testing::CountAllocations counting;
+      for (size_t r = 0; r < d.x.size(); r += 3) model->predict(d.x[r], &b);
+      allocations = counting.count();
+    }
+    EXPECT_EQ(allocations, 0) << to_string(kind);
     FeatureVector bad = d.x[0];
     bad[5] = NAN;
     EXPECT_EQ(model->predict(bad, &b), Status::kInvalidInput);

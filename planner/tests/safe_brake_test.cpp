@@ -9,20 +9,9 @@
 #include <new>
 #include <random>
 
+#include "allocation_counter.hpp"
 #include "twin/planner/safe_brake.hpp"
 
-// Counts heap allocations while armed: a step must make none.
-namespace {
-std::atomic<bool> g_count{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace twin::planner {
 namespace {
@@ -175,16 +164,17 @@ TEST(SafeBrake, StepsAllocateNothingOnceBegun) {
   ASSERT_EQ(planner.begin(in, bounds), Result::kWorking);
   OutputParameter out;
   Result r = Result::kWorking;
-  g_allocations = 0;
-  g_count = true;
-  int cycles = 0;
-  while (r == Result::kWorking && cycles++ < 5000) {
-    r = planner.step(in, bounds, &out);
-    in.current = out.next;
+  long allocations;
+  {
+    twin::testing::CountAllocations counting;
+    for (int cycles = 0; r == Result::kWorking && cycles < 5000; ++cycles) {
+      r = planner.step(in, bounds, &out);
+      in.current = out.next;
+    }
+    allocations = counting.count();
   }
-  g_count = false;
   EXPECT_EQ(r, Result::kFinished);
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations, 0);
 }
 
 TEST(SafeBrake, ABoundsSourceThatFailsIsAResultNotAnException) {

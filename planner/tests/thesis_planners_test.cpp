@@ -10,20 +10,9 @@
 #include <new>
 #include <vector>
 
+#include "allocation_counter.hpp"
 #include "twin/planner/thesis_planners.hpp"
 
-// Counts heap allocations while armed: what step() (that is, ceres::Solve) allocates.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace twin::planner {
 namespace {
@@ -220,15 +209,22 @@ TEST(ThesisOneStep, ReproducesAFeasibleProfileThroughTheAcceleration) {
 
 // v(k+1) must stay >= 0 (u >= -c_1/b_1) while the input-free extrapolation 20
 // cycles on is above v_adm_max (u <= (v_max - c_20)/b_20 < 0): no snap meets both.
-TEST(ThesisOneStep, EmptyVelocityIntervalIsInfeasible) {
+struct EmptyVelocityInterval {
   ThesisOneStepPlanner planner;
   InputParameter in = single_axis(kA1, 0, 1, 0.5);
-  in.current[kA1] = {0, 0, -1, 300};
-  ASSERT_EQ(planner.begin(in), Result::kWorking);
   FixedBounds bounds;
-  bounds.bound = {0.1, 1, 400};
+  EmptyVelocityInterval() {
+    in.current[kA1] = {0, 0, -1, 300};
+    bounds.bound = {0.1, 1, 400};
+  }
+};
+
+TEST(ThesisOneStep, EmptyVelocityIntervalIsInfeasible) {
+  EmptyVelocityInterval setup;
+  ThesisOneStepPlanner& planner = setup.planner;
+  ASSERT_EQ(planner.begin(setup.in), Result::kWorking);
   OutputParameter out;
-  EXPECT_EQ(planner.step(in, bounds, &out), Result::kInfeasible);
+  EXPECT_EQ(planner.step(setup.in, setup.bounds, &out), Result::kInfeasible);
   const ThesisAxisDiagnostics& d = planner.diagnostics().axis[kA1];
   EXPECT_GT(d.velocity_lower, d.velocity_upper);
 }
@@ -448,13 +444,14 @@ void time_steps(const char* what) {
     ASSERT_EQ(planner.begin(in), Result::kWorking);
     for (Result r = Result::kWorking; r == Result::kWorking && micros.size() < 1000;) {
       OutputParameter out;
-      g_allocations = 0;
-      g_count_allocations = true;
-      const auto t0 = std::chrono::steady_clock::now();
-      r = planner.step(in, bounds, &out);
-      const auto t1 = std::chrono::steady_clock::now();
-      g_count_allocations = false;
-      allocations += g_allocations;
+      std::chrono::steady_clock::time_point t0, t1;
+      {
+        twin::testing::CountAllocations counting;
+        t0 = std::chrono::steady_clock::now();
+        r = planner.step(in, bounds, &out);
+        t1 = std::chrono::steady_clock::now();
+        allocations += counting.count();
+      }
       micros.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (r == Result::kWorking) ++working, iterations += out.iterations;
       in.current = out.next;
@@ -472,22 +469,24 @@ TEST(ThesisHorizon, StepTiming) { time_steps<ThesisHorizonPlanner>("thesis-horiz
 
 // The paths that return before ceres::Solve allocate nothing.
 TEST(ThesisOneStep, NoAllocationOutsideTheSolver) {
-  ThesisOneStepPlanner planner;
-  InputParameter in = single_axis(kA1, 0, 1, 0.5);
-  in.current[kA1] = {0, 0, -1, 300};
+  EmptyVelocityInterval setup;
+  ThesisOneStepPlanner& planner = setup.planner;
+  const InputParameter& in = setup.in;
+  FixedBounds& bounds = setup.bounds;
   ASSERT_EQ(planner.begin(in), Result::kWorking);
-  FixedBounds bounds;
-  bounds.bound = {0.1, 1, 400};
   OutputParameter out;
-  g_allocations = 0;
-  g_count_allocations = true;
-  const Result infeasible = planner.step(in, bounds, &out);
-  InputParameter done = single_axis(kA1, 1, 1, 0.5);
-  const Result finished = planner.step(done, bounds, &out);
-  g_count_allocations = false;
+  const InputParameter done = single_axis(kA1, 1, 1, 0.5);
+  Result infeasible, finished;
+  long allocations;
+  {
+    twin::testing::CountAllocations counting;
+    infeasible = planner.step(in, bounds, &out);
+    finished = planner.step(done, bounds, &out);
+    allocations = counting.count();
+  }
   EXPECT_EQ(infeasible, Result::kInfeasible);
   EXPECT_EQ(finished, Result::kFinished);
-  EXPECT_EQ(g_allocations, 0);
+  EXPECT_EQ(allocations, 0);
 }
 
 }  // namespace
