@@ -1,0 +1,12 @@
+find_package(tinyxml2 REQUIRED)
+
+# The message layer on its own: config file, parse and write both directions.
+add_library(twin_rsi
+  src/config.cpp
+  src/message.cpp)
+target_include_directories(twin_rsi PUBLIC include)
+target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
+
+twin_add_test(rsi_test tests/message_test.cpp)
+target_link_libraries(rsi_test PRIVATE twin_rsi)
+target_compile_definitions(rsi_test PRIVATE TWIN_RSI_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")

@@ -1,0 +1,202 @@
+// RSI messages: what real controllers send is understood, what we write is
+// compact and exact, bad datagrams are refused with a status, the config file is
+// read with its errors located, and a seeded mutation fuzz finds no crash.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include "allocation_counter.hpp"
+#include "twin/rsi/config.hpp"
+#include "twin/rsi/message.hpp"
+
+namespace twin::rsi {
+namespace {
+
+std::string example_config() { return std::string(TWIN_RSI_CONFIG_DIR) + "/rsi_ethernet.xml"; }
+
+int fuzz_count() {
+  const char* env = std::getenv("TWIN_FUZZ_COUNT");
+  return env ? std::max(1, std::atoi(env)) : 200000;
+}
+
+TEST(RsiConfig, TheExampleConfigOfThisCell) {
+  const RsiConfig c = read_config(example_config());
+  EXPECT_EQ(c.port, 49152);
+  EXPECT_EQ(c.sentype, "TwinKR210");
+  EXPECT_EQ(c.send.front(), "DEF_RIst");
+  ASSERT_EQ(c.receive.size(), 8u);
+  EXPECT_EQ(c.receive[6].tag, "EK.E1");
+  EXPECT_TRUE(c.receive[0].holdon);
+  EXPECT_FALSE(c.receive[7].holdon);
+}
+
+TEST(RsiConfig, ErrorsNameTheFileAndLine) {
+  auto refused = [](const std::string& text, const std::string& where, const std::string& word) {
+    try {
+      parse_config(text, "cfg.xml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("cfg.xml:" + where, 0), 0u) << e.what();
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  const std::string head = "<ROOT>\n<CONFIG><IP_NUMBER>1.2.3.4</IP_NUMBER>\n";
+  const std::string tail = "<SEND><ELEMENTS/></SEND><RECEIVE><ELEMENTS><ELEMENT TAG=\"AK.A1\" TYPE=\"DOUBLE\" INDX=\"1\"/>"
+                           "</ELEMENTS></RECEIVE></ROOT>";
+  refused(head + "<PORT>99999</PORT><SENTYPE>X</SENTYPE></CONFIG>" + tail, "3", "PORT");
+  refused(head + "<PORT>49152</PORT></CONFIG>" + tail, "2", "SENTYPE");
+  refused(head + "<PORT>49152</PORT><SENTYPE>X</SENTYPE></CONFIG>\n<SEND><ELEMENTS/></SEND><RECEIVE><ELEMENTS>"
+                 "<ELEMENT TAG=\"AK.A1\" TYPE=\"FLOAT\" INDX=\"1\"/></ELEMENTS></RECEIVE></ROOT>",
+          "4", "TYPE");
+  refused("<ROOT><CONFIG>", "1", "XML");
+  EXPECT_THROW(read_config(example_config() + ".missing"), std::runtime_error);
+}
+
+TEST(RsiMessage, ReadsWhatControllersSend) {
+  // Type or TYPE, whitespace and newlines, a prolog, a comment, unknown elements,
+  // any order.
+  const std::string rob =
+      "<?xml version=\"1.0\"?>\n<Rob TYPE=\"KUKA\">\r\n  <!-- user data -->\n"
+      "  <Delay D=\"2\"/>\n  <AIPos A1=\"0.0\" A2=\"-90.0\" A3=\"90.5\" A4=\"0\" A5=\"-45\" A6=\"1e-3\"/>\n"
+      "  <Tech T21=\"1\" T22=\"2\"></Tech>\n  <EIPos E1=\"-3999.5\" E2=\"0\"/>\n"
+      "  <RIst X=\"1000.1\" Y=\"-5\" Z=\"1500\" A=\"0\" B=\"90\" C=\"180\"/>\n  <IPOC> 5490274 </IPOC>\n</Rob>\n";
+  RobotMessage m;
+  ASSERT_EQ(parse_robot_message(rob, &m), ParseStatus::kOk);
+  EXPECT_EQ(m.ipoc, 5490274u);
+  EXPECT_TRUE(m.aipos.present);
+  EXPECT_DOUBLE_EQ(m.aipos.v[1], -90.0);
+  EXPECT_DOUBLE_EQ(m.aipos.v[5], 1e-3);
+  EXPECT_DOUBLE_EQ(m.eipos.v[0], -3999.5);
+  EXPECT_DOUBLE_EQ(m.rist.v[0], 1000.1);
+  EXPECT_EQ(m.delay, 2);
+  EXPECT_FALSE(m.aspos.present);
+  EXPECT_EQ(parse_robot_message("  \r\n", &m), ParseStatus::kEmpty);
+  EXPECT_EQ(parse_robot_message("", &m), ParseStatus::kEmpty);
+}
+
+TEST(RsiMessage, WritesCompactExactMessagesInTheConfigsOrder) {
+  const Layout layout(read_config(example_config()));
+  SensorMessage s;
+  s.ak.v = {0.1, -0.2, 0.0000004, 12.3456785, 0, 0};
+  s.ek.v[0] = -1.5;
+  s.ipoc = 5490274;
+  char buf[kMaxDatagram];
+  const size_t n = layout.write_sensor(s, buf, sizeof buf);
+  EXPECT_EQ(std::string(buf, n),
+            "<Sen Type=\"TwinKR210\"><AK A1=\"0.100000\" A2=\"-0.200000\" A3=\"0.000000\" A4=\"12.345678\" "
+            "A5=\"0.000000\" A6=\"0.000000\"/><EK E1=\"-1.500000\"/><Stop>0</Stop><IPOC>5490274</IPOC></Sen>");
+  // Round trip through our own parser, as the fake robot reads it.
+  SensorMessage back;
+  ASSERT_EQ(parse_sensor_message(std::string_view(buf, n), "TwinKR210", &back), ParseStatus::kOk);
+  EXPECT_EQ(back.ipoc, 5490274u);
+  EXPECT_DOUBLE_EQ(back.ak.v[0], 0.1);
+  EXPECT_DOUBLE_EQ(back.ek.v[0], -1.5);
+  EXPECT_EQ(parse_sensor_message(std::string_view(buf, n), "Other", &back), ParseStatus::kWrongRoot);
+  // The robot's message, in the SEND order, IPOC last.
+  RobotMessage r;
+  r.aipos.v = {1, 2, 3, 4, 5, 6};
+  r.ipoc = 42;
+  const size_t m = layout.write_robot(r, buf, sizeof buf);
+  const std::string text(buf, m);
+  EXPECT_LT(text.find("<RIst"), text.find("<AIPos"));
+  EXPECT_LT(text.find("<AIPos"), text.find("<Delay"));
+  EXPECT_NE(text.find("<IPOC>42</IPOC></Rob>"), std::string::npos);
+  RobotMessage parsed;
+  ASSERT_EQ(parse_robot_message(text, &parsed), ParseStatus::kOk);
+  EXPECT_EQ(parsed.aipos.v, r.aipos.v);
+  // Too small a buffer writes nothing usable.
+  EXPECT_EQ(layout.write_sensor(s, buf, 40), 0u);
+}
+
+TEST(RsiMessage, RefusesBadDatagramsWithAStatus) {
+  RobotMessage m;
+  const std::string good = "<Rob Type=\"KUKA\"><AIPos A1=\"1\"/><IPOC>4</IPOC></Rob>";
+  EXPECT_EQ(parse_robot_message(good, &m), ParseStatus::kOk);
+  for (size_t cut = 1; cut < good.size(); ++cut)
+    EXPECT_NE(parse_robot_message(good.substr(0, cut), &m), ParseStatus::kOk) << "truncated at " << cut;
+  EXPECT_EQ(parse_robot_message(std::string(kMaxDatagram + 1, ' '), &m), ParseStatus::kTooLong);
+  EXPECT_EQ(parse_robot_message("<Sen Type=\"X\"><IPOC>1</IPOC></Sen>", &m), ParseStatus::kWrongRoot);
+  EXPECT_EQ(parse_robot_message("<Rob Type=\"KUKA\"><AIPos A1=\"1\"/></Rob>", &m), ParseStatus::kNoIpoc);
+  EXPECT_EQ(parse_robot_message("<Rob><AIPos A1=\"one\"/><IPOC>4</IPOC></Rob>", &m), ParseStatus::kMalformed);
+  EXPECT_EQ(parse_robot_message("<Rob><IPOC>-4</IPOC></Rob>", &m), ParseStatus::kMalformed);
+  EXPECT_EQ(parse_robot_message("<Rob><AIPos A1=\"nan\"/><IPOC>4</IPOC></Rob>", &m), ParseStatus::kMalformed);
+  EXPECT_EQ(parse_robot_message("<Rob><IPOC>4</IPOC></Rob><Rob>", &m), ParseStatus::kMalformed);
+  EXPECT_EQ(parse_robot_message("garbage", &m), ParseStatus::kMalformed);
+}
+
+TEST(RsiMessage, TheCyclePathAllocatesNothing) {
+  const Layout layout(read_config(example_config()));
+  const std::string rob = "<Rob Type=\"KUKA\"><AIPos A1=\"1\" A2=\"2\"/><EIPos E1=\"3\"/><IPOC>9</IPOC></Rob>";
+  char buf[kMaxDatagram];
+  long allocations;
+  {
+    twin::testing::CountAllocations counting;
+    for (int k = 0; k < 1000; ++k) {
+      RobotMessage m;
+      parse_robot_message(rob, &m);
+      SensorMessage s;
+      s.ipoc = m.ipoc;
+      layout.write_sensor(s, buf, sizeof buf);
+    }
+    allocations = counting.count();
+  }
+  EXPECT_EQ(allocations, 0);
+}
+
+// Seeded mutations of valid messages and configs: flipped, inserted, deleted and
+// duplicated bytes. No crash, no hang; every result is a status or an exception.
+TEST(RsiFuzz, MutatedDatagramsAndConfigsNeverCrash) {
+  const Layout layout(read_config(example_config()));
+  char buf[kMaxDatagram];
+  RobotMessage r;
+  r.aipos.v = {1, -2, 3, -4, 5, -6};
+  r.ipoc = 123456;
+  const std::string rob(buf, layout.write_robot(r, buf, sizeof buf));
+  SensorMessage s;
+  s.ipoc = 123456;
+  const std::string sen(buf, layout.write_sensor(s, buf, sizeof buf));
+  const std::string cfg = [] {
+    std::FILE* f = std::fopen(example_config().c_str(), "rb");
+    std::string t;
+    for (int c; (c = std::fgetc(f)) != EOF;) t += static_cast<char>(c);
+    std::fclose(f);
+    return t;
+  }();
+  std::mt19937_64 rng(2024);
+  const char alphabet[] = "<>/=\" \n\t.-0123456789eEAIPOCRobSenTypeKUKAX";
+  auto mutate = [&](std::string x) {
+    const int edits = 1 + static_cast<int>(rng() % 6);
+    for (int e = 0; e < edits && !x.empty(); ++e) {
+      const size_t at = rng() % x.size();
+      switch (rng() % 4) {
+        case 0: x[at] = alphabet[rng() % (sizeof alphabet - 1)]; break;
+        case 1: x.insert(at, 1, alphabet[rng() % (sizeof alphabet - 1)]); break;
+        case 2: x.erase(at, 1 + rng() % 8); break;
+        case 3: x.insert(at, x.substr(at, rng() % 64)); break;
+      }
+    }
+    return x;
+  };
+  int ok = 0, refused = 0;
+  const int n = fuzz_count();
+  for (int k = 0; k < n; ++k) {
+    RobotMessage m;
+    SensorMessage t;
+    (parse_robot_message(mutate(rob), &m) == ParseStatus::kOk ? ok : refused)++;
+    (parse_sensor_message(mutate(sen), "TwinKR210", &t) == ParseStatus::kOk ? ok : refused)++;
+    if (k % 20 == 0) {
+      try {
+        parse_config(mutate(cfg), "fuzz.xml");
+      } catch (const std::runtime_error&) {
+      }
+    }
+  }
+  std::printf("[ measured ] %d mutated datagrams: %d parsed, %d refused with a status\n", 2 * n, ok, refused);
+  EXPECT_GT(refused, 0);
+  EXPECT_GT(ok, 0);
+}
+
+}  // namespace
+}  // namespace twin::rsi
