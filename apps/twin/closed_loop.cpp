@@ -150,34 +150,40 @@ void validate(const ClosedLoopSpec& spec) {
   make_planner(spec);
 }
 
-ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
-  validate(spec);
-  sim::JointVector start, target;
-  sim::validate(robot, spec.motion, &start, &target);
-  const std::unique_ptr<planner::Planner> plan = make_planner(spec);
-  const bool ours = spec.planner == "safe-brake";
-  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
-
-  ClosedLoopResult out;
-  // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
-  const Profile recorded = record_profile(robot, spec.motion, start, target);
-  out.ptp_time = (recorded.states.size() - 1) * 0.004;
-
-  // The bounds source.
-  sim::Twin bounds_twin(robot, payload);  // the planner's own copy of the physics model
-  limiter::ReferenceLimiter reference(bounds_twin.model(), robot);
+struct StreamingPlanner::Parts {
+  Profile recorded;
+  std::unique_ptr<sim::Twin> bounds_twin;  // the planner's own copy of the physics model
+  std::unique_ptr<limiter::ReferenceLimiter> reference;
   std::unique_ptr<limiter::LearnedLimiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
+  std::unique_ptr<planner::Planner> plan;
+  planner::InputParameter in;
+  planner::OutputParameter step;
+};
+
+StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec)
+    : parts_(std::make_unique<Parts>()) {
+  validate(spec);
+  sim::validate(robot, spec.motion, &start_, &target_);
+  Parts& p = *parts_;
+  p.plan = make_planner(spec);
+  const bool ours = spec.planner == "safe-brake";
+  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
+  // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
+  p.recorded = record_profile(robot, spec.motion, start_, target_);
+  ptp_time_ = (p.recorded.states.size() - 1) * 0.004;
+  p.bounds_twin = std::make_unique<sim::Twin>(robot, payload);
+  p.reference = std::make_unique<limiter::ReferenceLimiter>(p.bounds_twin->model(), robot);
   const std::vector<int>& axes = spec.motion.joints;
   if (ours) {
     if (spec.bounds == "oracle") {
-      source = std::make_unique<planner::LimiterBounds>(reference);
+      p.source = std::make_unique<planner::LimiterBounds>(*p.reference);
     } else {
-      envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
-      source = std::make_unique<planner::LimiterBounds>(*envelope);
+      p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
+      p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
     }
   } else if (spec.bounds == "oracle") {
-    source = std::make_unique<OracleBounds>(recorded);
+    p.source = std::make_unique<OracleBounds>(p.recorded);
   } else {
     std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
     std::array<limiter::MotionContext, kAxes> contexts;
@@ -187,51 +193,68 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
       limiter::MotionContext& c = contexts[axis];
       c.axis = axis;
       c.payload_kg = payload.mass;
-      for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start[i]);
+      for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start_[i]);
       c.start = c.pose_kuka[axis];
-      c.distance = models::to_kuka(axis, target[axis]) - c.start;
+      c.distance = models::to_kuka(axis, target_[axis]) - c.start;
       c.tool_inertia = payload.thesis_inertia;
       c.tool_com = payload.com;
       c.speed = 1;
     }
-    source = std::make_unique<PredictedBounds>(std::move(models), contexts,
-                                               spec.bounds == "artificial" ? &recorded : nullptr);
+    p.source = std::make_unique<PredictedBounds>(std::move(models), contexts,
+                                                 spec.bounds == "artificial" ? &p.recorded : nullptr);
   }
+  p.in.start = start_;
+  p.in.target = target_;
+  for (int axis : axes) p.in.active[axis] = true;
+  for (int i = 0; i < kAxes; ++i) {
+    p.in.current[i].q = start_[i];
+    p.in.max_velocity[i] = robot.axes[i].rated_velocity;
+  }
+  command_ = start_;
+  result_ = p.plan->begin(p.in, *p.source);
+  cycle_us_.reserve(static_cast<size_t>(10 * ptp_time_ / 0.004) + 500);
+}
 
+StreamingPlanner::~StreamingPlanner() = default;
+
+planner::Result StreamingPlanner::step(JointVector* command) {
+  Parts& p = *parts_;
+  if (result_ == planner::Result::kWorking) {
+    const auto t0 = Clock::now();
+    result_ = p.plan->step(p.in, *p.source, &p.step);
+    cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    ++cycles_;
+    if (result_ == planner::Result::kWorking || result_ == planner::Result::kFinished) {
+      p.in.current = p.step.next;
+      for (int i = 0; i < kAxes; ++i) command_[i] = p.step.next[i].q;
+    }
+    if (result_ == planner::Result::kFinished) finished_at_ = cycles_;
+  }
+  *command = command_;
+  return result_;
+}
+
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
+  StreamingPlanner plan(robot, spec);
+  const sim::JointVector start = plan.start(), target = plan.target();
+  const std::vector<int>& axes = spec.motion.joints;
+  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
+  ClosedLoopResult out;
+  out.ptp_time = plan.ptp_time();
   // The twin in RSI mode, its truth the reference Limiter.
   sim::Twin twin(robot, payload);
   limiter::ReferenceLimiter truth(twin.model(), robot);
+  limiter::ReferenceLimiter judge(twin.model(), robot);  // the executed motion against the truth
   sim::RsiModeOptions rsi = spec.rsi;
   rsi.seed = spec.motion.seed;
   sim::RsiController controller(twin, truth, rsi);
   controller.start(start);
 
-  planner::InputParameter in;
-  in.start = start;
-  in.target = target;
-  for (int axis : axes) in.active[axis] = true;
-  for (int i = 0; i < kAxes; ++i) {
-    in.current[i].q = start[i];
-    in.max_velocity[i] = robot.axes[i].rated_velocity;
-  }
-  planner::Result result = plan->begin(in, *source);
   const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
-  std::vector<double> cycle_us;
-  cycle_us.reserve(max_cycles);
   std::vector<sim::JointVector> commands = {start, start, start};
-  limiter::ReferenceLimiter judge(bounds_twin.model(), robot);  // the executed motion against the truth
-  planner::OutputParameter step;
-  int finished_at = -1;
   JointVector hold = start;
-  for (int k = 0; k < max_cycles && result == planner::Result::kWorking; ++k) {
-    const auto t0 = Clock::now();
-    result = plan->step(in, *source, &step);
-    cycle_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-    if (result == planner::Result::kWorking || result == planner::Result::kFinished) {
-      in.current = step.next;
-      for (int i = 0; i < kAxes; ++i) hold[i] = step.next[i].q;
-    }
-    if (result == planner::Result::kFinished) finished_at = k + 1;
+  for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
+    plan.step(&hold);
     JointVector correction;
     for (int i = 0; i < kAxes; ++i) correction[i] = hold[i] - start[i];
     controller.cycle(correction);
@@ -248,8 +271,10 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     controller.cycle(correction);
     commands.push_back(hold);
   }
+  const std::vector<double>& cycle_us = plan.cycle_us();
+  const int finished_at = plan.finished_at();
   out.cycles = static_cast<int>(cycle_us.size());
-  out.planner_result = planner::to_string(result);
+  out.planner_result = planner::to_string(plan.result());
   if (controller.stopped()) out.stops.push_back(controller.stop());
   const sim::JointVector measured = controller.measured_position();
   for (int axis : axes) {
@@ -285,7 +310,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.cycle_us_p50 = p.p50;
   out.cycle_us_p99 = p.p99;
   out.cycle_us_max = p.max;
-  out.cycle_us = std::move(cycle_us);
+  out.cycle_us = cycle_us;
   return out;
 }
 

@@ -49,6 +49,34 @@ struct ClosedLoopResult {
 // before any model is trained or motion recorded).
 void validate(const ClosedLoopSpec& spec);
 
+// The planner's side of the loop on its own: builds the bounds source and the
+// planner for spec's motion, then gives one command per cycle (SI, absolute). The
+// in-process loop and the RSI sensor client both run it.
+class StreamingPlanner {
+ public:
+  // Records the controller's PTP of the motion (the yardstick, the oracle's
+  // profile). Throws std::invalid_argument naming a bad option.
+  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
+  ~StreamingPlanner();
+  // The next command; the last one again once the planner has finished or failed.
+  planner::Result step(models::JointVector* command);
+  planner::Result result() const { return result_; }
+  int finished_at() const { return finished_at_; }  // cycles, -1 until finished
+  const models::JointVector& start() const { return start_; }
+  const models::JointVector& target() const { return target_; }
+  double ptp_time() const { return ptp_time_; }
+  const std::vector<double>& cycle_us() const { return cycle_us_; }
+
+ private:
+  struct Parts;
+  std::unique_ptr<Parts> parts_;
+  models::JointVector start_{}, target_{}, command_{};
+  double ptp_time_ = 0;
+  planner::Result result_ = planner::Result::kWorking;
+  int cycles_ = 0, finished_at_ = -1;
+  std::vector<double> cycle_us_;
+};
+
 // The learned models `spec` needs (the envelope, or the conservative next-sample
 // model) must be in spec.model_dir; `twin plan` trains them on first use.
 // Throws std::invalid_argument naming the bad option.
