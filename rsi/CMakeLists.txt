@@ -3,7 +3,8 @@ find_package(tinyxml2 REQUIRED)
 # The message layer on its own: config file, parse and write both directions.
 add_library(twin_rsi
   src/config.cpp
-  src/message.cpp)
+  src/message.cpp
+  src/udp.cpp)
 target_include_directories(twin_rsi PUBLIC include)
 target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
 

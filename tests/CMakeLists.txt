@@ -13,3 +13,6 @@ twin_add_test(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)
+
+add_test(NAME rsi_loopback_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml)

@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "twin/limiter/bounds_predictor.hpp"
@@ -144,6 +146,21 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
 
 }  // namespace
 
+double wire_value(double kuka) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.6f", kuka);
+  return std::strtod(text, nullptr);
+}
+
+JointVector wire_correction(const JointVector& start, const JointVector& command) {
+  JointVector correction;
+  for (int i = 0; i < kAxes; ++i) {
+    const double value = wire_value(models::to_kuka(i, command[i]) - models::to_kuka(i, start[i]));
+    correction[i] = models::from_kuka(i, models::to_kuka(i, start[i]) + value) - start[i];
+  }
+  return correction;
+}
+
 void validate(const ClosedLoopSpec& spec) {
   if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
     throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
@@ -255,8 +272,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
     plan.step(&hold);
-    JointVector correction;
-    for (int i = 0; i < kAxes; ++i) correction[i] = hold[i] - start[i];
+    const JointVector correction = wire_correction(start, hold);
     controller.cycle(correction);
     commands.push_back(hold);
     out.time.push_back(controller.time());
@@ -265,8 +281,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     if (controller.stopped()) break;
   }
   // Settle: the command stays, latency and servo catch up.
-  JointVector correction;
-  for (int i = 0; i < kAxes; ++i) correction[i] = hold[i] - start[i];
+  const JointVector correction = wire_correction(start, hold);
   for (int k = 0; k < spec.settle_cycles + rsi.latency_cycles && !controller.stopped(); ++k) {
     controller.cycle(correction);
     commands.push_back(hold);
@@ -277,6 +292,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.planner_result = planner::to_string(plan.result());
   if (controller.stopped()) out.stops.push_back(controller.stop());
   const sim::JointVector measured = controller.measured_position();
+  out.final_position = measured;
   for (int axis : axes) {
     out.final_error = std::max(out.final_error, std::abs(measured[axis] - target[axis]) * kuka_scale(axis));
     out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * kuka_scale(axis));

@@ -43,7 +43,14 @@ struct ClosedLoopResult {
   int cycles = 0;
   // Per cycle, for plots: time, command and measured position of the first moving axis (SI).
   std::vector<double> time, command, measured;
+  models::JointVector final_position{};  // measured at the end (SI)
 };
+
+// A correction as it travels in RSI: KUKA units relative to the start, written
+// with six decimals and read back. The in-process loop sends exactly what the RSI
+// client would, so the two give the same motion to the last digit.
+double wire_value(double kuka);
+models::JointVector wire_correction(const models::JointVector& start, const models::JointVector& command);
 
 // Throws std::invalid_argument naming --planner or --bounds when unknown (cheap:
 // before any model is trained or motion recorded).

@@ -1,0 +1,356 @@
+// twin serve (the fake robot: the twin behind the RSI protocol) and twin drive
+// (the sensor client a user deploys: the planner answering each <Rob>).
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "closed_loop.hpp"
+#include "commands.hpp"
+#include "twin/limiter/reference_limiter.hpp"
+#include "twin/rsi/config.hpp"
+#include "twin/rsi/message.hpp"
+#include "twin/rsi/udp.hpp"
+
+namespace twin::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using models::JointVector;
+using models::kAxes;
+
+double micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+struct Stats {
+  double p50 = 0, p99 = 0, max = 0;
+};
+Stats stats(std::vector<double> x) {
+  if (x.empty()) return {};
+  std::sort(x.begin(), x.end());
+  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
+  return {at(0.5), at(0.99), x.back()};
+}
+
+nlohmann::json kuka_pose(const JointVector& q) {
+  nlohmann::json j;
+  for (int i = 0; i < kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
+  return j;
+}
+
+// Appends every exchanged datagram to a log (one line each: time, direction, text).
+class MessageLog {
+ public:
+  explicit MessageLog(const std::string& path) : file_(path.empty() ? nullptr : std::fopen(path.c_str(), "w")) {
+    if (!path.empty() && !file_) throw std::runtime_error(path + ": cannot write the message log");
+  }
+  ~MessageLog() {
+    if (file_) std::fclose(file_);
+  }
+  void add(double t, const char* direction, const char* data, size_t n) {
+    if (file_) std::fprintf(file_, "%.6f %s %.*s\n", t, direction, static_cast<int>(n), data);
+  }
+
+ private:
+  std::FILE* file_;
+};
+
+struct ServeOptions {
+  std::string config, sensor, bind = "127.0.0.1:0", log;
+  MotionOptions motion;
+  bool lockstep = false;
+  bool relative = false;          // RSI_ON #RELATIVE: corrections add up
+  int timeout = 100;              // late packets in a row before the RSI timeout (ETHERNET object)
+  double corr_limit_deg = 400;    // AXISCORR: each correction clamped to +-this (E1: mm)
+  double max_correction_deg = 400;  // AXISCORRMON: beyond this RSI stops
+  int max_cycles = 100000;
+  double jitter = 0.005;
+  bool json = false;
+};
+
+void serve(const ServeOptions& o) {
+  const rsi::RsiConfig config = rsi::read_config(o.config);
+  const rsi::Layout layout(config);
+  const rsi::Endpoint sensor = rsi::Endpoint::parse(o.sensor, "--sensor");
+  rsi::UdpSocket socket(rsi::Endpoint::parse(o.bind, "--bind"));
+  if (o.timeout < 1) throw std::invalid_argument("--timeout: expected >= 1 late packets");
+  const models::RobotDescription robot = models::load_default_robot();
+  JointVector start, target;
+  sim::validate(robot, o.motion.spec, &start, &target);
+  const models::Payload payload = models::barbell_payload(o.motion.spec.payload_kg, o.motion.spec.disc_offset_m);
+  sim::Twin twin(robot, payload);
+  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(o.motion.spec.limiter, twin.model(), robot, payload);
+  sim::RsiModeOptions rsi_options;
+  rsi_options.seed = o.motion.spec.seed;
+  rsi_options.monitor_jitter = o.jitter;
+  sim::RsiController controller(twin, *truth, rsi_options);
+  controller.start(start);
+  MessageLog log(o.log);
+
+  std::uint64_t ipoc = 1000;
+  JointVector correction{};
+  int late = 0, late_in_a_row = 0, ignored = 0, cycles = 0;
+  std::string ended_by = "max cycles";
+  std::vector<std::string> stops;
+  char out[rsi::kMaxDatagram], in[rsi::kMaxDatagram + 1];
+  timespec tick;
+  clock_gettime(CLOCK_MONOTONIC, &tick);
+  const auto t0 = Clock::now();
+  while (cycles < o.max_cycles) {
+    // The robot's state, as RSI reports it.
+    rsi::RobotMessage rob;
+    const JointVector q = controller.measured_position();
+    const sim::CycleSetpoint& sp = controller.last_setpoint();
+    for (int i = 0; i < 6; ++i) {
+      rob.aipos.v[i] = models::to_kuka(i, q[i]);
+      rob.aspos.v[i] = models::to_kuka(i, sp.at(i, sp.pieces * sp.piece_duration).q);
+    }
+    rob.eipos.v[0] = models::to_kuka(models::kE1, q[models::kE1]);
+    const Eigen::Isometry3d flange = models::flange_pose_dh(q);
+    const Eigen::Vector3d zyx = flange.rotation().eulerAngles(2, 1, 0) * 180 / M_PI;
+    for (int k = 0; k < 3; ++k) {
+      rob.rist.v[k] = flange.translation()[k] * 1000;
+      rob.rist.v[3 + k] = zyx[k];  // KUKA's A, B, C: rotations about Z, Y, X
+    }
+    rob.rsol = rob.rist;
+    rob.delay = late;
+    rob.ipoc = ipoc;
+    const size_t n = layout.write_robot(rob, out, sizeof out);
+    socket.send_to(sensor, out, n);
+    log.add(micros(t0, Clock::now()) * 1e-6, "rob>", out, n);
+
+    // The reply of this cycle: from the sensor, with this IPOC, before the deadline.
+    bool answered = false, stop_flag = false;
+    rsi::SensorMessage sen;
+    const auto deadline = Clock::now() + (o.lockstep ? std::chrono::seconds(5) : std::chrono::microseconds(3800));
+    while (!answered) {
+      const long wait = static_cast<long>(micros(Clock::now(), deadline));
+      if (wait <= 0) break;
+      rsi::Endpoint from;
+      const long got = socket.receive(in, rsi::kMaxDatagram, &from, wait);
+      if (got <= 0) break;
+      if (!(from == sensor)) {
+        ++ignored;  // a third address never moves the robot
+        continue;
+      }
+      log.add(micros(t0, Clock::now()) * 1e-6, "<sen", in, std::min<size_t>(got, rsi::kMaxDatagram));
+      if (got > static_cast<long>(rsi::kMaxDatagram)) continue;
+      if (rsi::parse_sensor_message(std::string_view(in, got), config.sentype, &sen) != rsi::ParseStatus::kOk) continue;
+      if (sen.ipoc != ipoc) continue;  // a stale or wrong IPOC is a late packet
+      answered = true;
+      stop_flag = sen.stop;
+    }
+    if (answered) {
+      late_in_a_row = 0;
+      if (stop_flag) {
+        ended_by = "client stop";
+        break;
+      }
+      for (int i = 0; i < kAxes; ++i) {
+        const double value = i < 6 ? sen.ak.v[i] : sen.ek.v[0];
+        const double limit = i < 6 ? o.corr_limit_deg : o.corr_limit_deg * 1000;  // E1 in mm
+        const double clamped = std::clamp(value, -limit, limit);  // AXISCORR
+        if (std::abs(clamped) > (i < 6 ? o.max_correction_deg : o.max_correction_deg * 1000)) {
+          stops.push_back(std::string("AXISCORRMON: ") + models::axis_name(i) + " correction " +
+                          std::to_string(value) + " beyond its maximum");
+          ended_by = "AXISCORRMON";
+        }
+        // Corrections are KUKA units relative to the start (absolute) or to the last
+        // cycle (relative); the controller takes SI relative to the start.
+        const double base = o.relative ? models::to_kuka(i, start[i] + correction[i]) : models::to_kuka(i, start[i]);
+        correction[i] = models::from_kuka(i, base + clamped) - start[i];
+      }
+      if (ended_by == "AXISCORRMON") break;
+    } else {
+      ++late;
+      if (++late_in_a_row >= o.timeout) {
+        stops.push_back("RSI timeout: " + std::to_string(late_in_a_row) + " late packets in a row");
+        ended_by = "timeout";
+        break;
+      }
+      // HOLDON: the last correction stays.
+    }
+    controller.cycle(correction);
+    ++cycles;
+    ipoc += 4;
+    if (controller.stopped()) {
+      while (controller.state() != sim::RsiState::kStopped && cycles < o.max_cycles) {
+        controller.cycle(correction);
+        ++cycles;
+      }
+      stops.push_back(controller.stop().describe());
+      ended_by = "controlled stop";
+      break;
+    }
+    if (!o.lockstep) {
+      tick.tv_nsec += 4000000;
+      if (tick.tv_nsec >= 1000000000) tick.tv_nsec -= 1000000000, ++tick.tv_sec;
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &tick, nullptr);
+    }
+  }
+  const nlohmann::json summary = {{"cycles", cycles},          {"late_packets", late},
+                                  {"ignored_datagrams", ignored}, {"stops", stops.size()},
+                                  {"stop_reasons", stops},     {"ended_by", ended_by},
+                                  {"final_position", kuka_pose(controller.measured_position())},
+                                  {"sensor", sensor.str()},    {"lockstep", o.lockstep}};
+  if (o.json) std::cout << summary.dump() << std::endl;
+  else
+    std::printf("serve: %d cycles, %d late packets, %d ignored datagrams, ended by %s%s%s\n", cycles, late, ignored,
+                ended_by.c_str(), stops.empty() ? "" : ": ", stops.empty() ? "" : stops[0].c_str());
+}
+
+struct DriveOptions {
+  std::string config, listen, log;
+  MotionOptions motion;
+  ClosedLoopSpec spec;
+  bool relative = false;
+  int settle_cycles = 50;
+  double silence_s = 5;
+  bool json = false;
+};
+
+void drive(DriveOptions* o) {
+  finish_motion_options(&o->motion);
+  o->spec.motion = o->motion.spec;
+  validate(o->spec);
+  const rsi::RsiConfig config = rsi::read_config(o->config);
+  const rsi::Layout layout(config);
+  rsi::UdpSocket socket(rsi::Endpoint::parse(o->listen, "--listen"));
+  ensure_models(o->spec);
+  const models::RobotDescription robot = models::load_default_robot();
+  StreamingPlanner plan(robot, o->spec);
+  const JointVector start = plan.start(), target = plan.target();
+  MessageLog log(o->log);
+  char in[rsi::kMaxDatagram + 1], out[rsi::kMaxDatagram];
+  JointVector command = start, previous = start, measured = start;
+  int cycles = 0, settle = 0, late = 0, robot_late = 0;
+  bool stop_sent = false;
+  std::vector<double> compute_us, arrival_us;
+  Clock::time_point last_arrival{};
+  std::string ended_by;
+  const auto t0 = Clock::now();
+  while (!stop_sent) {
+    rsi::Endpoint from;
+    const long got = socket.receive(in, rsi::kMaxDatagram, &from, static_cast<long>(o->silence_s * 1e6));
+    if (got == 0) {
+      ended_by = "the robot went silent";
+      break;
+    }
+    if (got < 0 || got > static_cast<long>(rsi::kMaxDatagram)) continue;
+    const auto arrival = Clock::now();
+    log.add(micros(t0, arrival) * 1e-6, "<rob", in, got);
+    rsi::RobotMessage rob;
+    const rsi::ParseStatus status = rsi::parse_robot_message(std::string_view(in, got), &rob);
+    if (status == rsi::ParseStatus::kEmpty) continue;  // older RSI's first packet
+    if (status != rsi::ParseStatus::kOk) continue;     // not answerable; the robot counts it late
+    if (cycles > 0) arrival_us.push_back(micros(last_arrival, arrival));
+    last_arrival = arrival;
+    robot_late = static_cast<int>(rob.delay);
+    for (int i = 0; i < 6; ++i) measured[i] = models::from_kuka(i, rob.aipos.v[i]);
+    if (rob.eipos.present) measured[models::kE1] = models::from_kuka(models::kE1, rob.eipos.v[0]);
+    // Every <Rob> gets the next command (the planner works at the robot's pace).
+    const planner::Result r = plan.step(&command);
+    rsi::SensorMessage sen;
+    sen.ipoc = rob.ipoc;
+    for (int i = 0; i < kAxes; ++i) {
+      const double base = o->relative ? models::to_kuka(i, previous[i]) : models::to_kuka(i, start[i]);
+      const double value = models::to_kuka(i, command[i]) - base;  // written with six decimals
+      if (i < 6) sen.ak.v[i] = value;
+      else sen.ek.v[0] = value;
+    }
+    previous = command;
+    // Hold the target as long as `twin plan` does (settle + the 7-cycle latency after
+    // the finishing cycle), then Stop: the robot runs no cycle on a Stop.
+    if (r != planner::Result::kWorking && ++settle > o->settle_cycles + 8) {
+      sen.stop = true;
+      stop_sent = true;
+      ended_by = "motion done";
+    }
+    const size_t n = layout.write_sensor(sen, out, sizeof out);
+    socket.send_to(from, out, n);
+    compute_us.push_back(micros(arrival, Clock::now()));
+    log.add(micros(t0, Clock::now()) * 1e-6, "sen>", out, n);
+    ++cycles;
+  }
+  late = robot_late;
+  double final_error = 0;
+  for (int axis : o->spec.motion.joints)
+    final_error = std::max(final_error, std::abs(models::to_kuka(axis, measured[axis]) - models::to_kuka(axis, target[axis])));
+  std::vector<double> jitter;
+  for (double a : arrival_us) jitter.push_back(std::abs(a - 4000));
+  const Stats c = stats(compute_us), j = stats(jitter);
+  const bool reached = plan.finished_at() > 0 && final_error < 1e-3;
+  const nlohmann::json summary = {
+      {"reached", reached},
+      {"stops", 0},
+      {"stop_reasons", nlohmann::json::array()},
+      {"planner_result", planner::to_string(plan.result())},
+      {"time_ratio", plan.finished_at() > 0 ? plan.finished_at() * 0.004 / plan.ptp_time() : 0},
+      {"final_error", final_error},
+      {"final_position", kuka_pose(measured)},
+      {"cycles", cycles},
+      {"late_packets", late},
+      {"cycle_us_p50", c.p50},
+      {"cycle_us_p99", c.p99},
+      {"cycle_us_max", c.max},
+      {"cycle_jitter_us_p50", j.p50},
+      {"cycle_jitter_us_p99", j.p99},
+      {"cycle_jitter_us_max", j.max},
+      {"ended_by", ended_by}};
+  if (o->json) std::cout << summary.dump() << std::endl;
+  else
+    std::printf("drive: %s, %d cycles, %d late packets (robot's count), answer p99 %.1f us, arrival jitter p99 %.1f us; "
+                "%s\n",
+                reached ? "reached" : "NOT reached", cycles, late, c.p99, j.p99, ended_by.c_str());
+}
+
+}  // namespace
+
+void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2);
+
+void register_rsi_endpoints(CLI::App& app) {
+  {
+    auto* cmd = app.add_subcommand("serve", "the fake robot: the twin behind the RSI protocol (sends <Rob> every 4 ms)");
+    auto* o = new ServeOptions;
+    cmd->add_option("--config", o->config, "RSI Ethernet config XML")->required();
+    cmd->add_option("--sensor", o->sensor, "the sensor's ADDR:PORT (where <Rob> goes)")->required();
+    cmd->add_option("--bind", o->bind, "this robot's own ADDR:PORT")->capture_default_str();
+    add_motion_options(cmd, &o->motion);
+    cmd->add_flag("--lockstep", o->lockstep, "wait for each reply instead of the 4 ms wall clock (same results, faster)");
+    cmd->add_flag("--relative", o->relative, "corrections relative to the previous cycle (RSI_ON #RELATIVE)");
+    cmd->add_option("--timeout", o->timeout, "late packets in a row before the RSI timeout")->capture_default_str();
+    cmd->add_option("--corr-limit", o->corr_limit_deg, "AXISCORR: corrections clamped to +-this, deg (E1: x1000 mm)")
+        ->capture_default_str();
+    cmd->add_option("--max-correction", o->max_correction_deg, "AXISCORRMON: RSI stops beyond this, deg (E1: x1000 mm)")
+        ->capture_default_str();
+    cmd->add_option("--max-cycles", o->max_cycles, "end after this many cycles")->capture_default_str();
+    cmd->add_option("--jitter", o->jitter, "relative jitter of the limit monitor")->capture_default_str();
+    cmd->add_option("--log", o->log, "log every exchanged message to this file");
+    cmd->add_flag("--json", o->json, "print one JSON summary line last");
+    cmd->callback([o] {
+      guarded("serve", [&] {
+        finish_motion_options(&o->motion);
+        serve(*o);
+      });
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("drive", "the sensor client: answers each <Rob> with the planner's next correction");
+    auto* o = new DriveOptions;
+    cmd->add_option("--config", o->config, "RSI Ethernet config XML (the cell's)")->required();
+    cmd->add_option("--listen", o->listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
+    add_motion_options(cmd, &o->motion);
+    add_closed_loop_options(cmd, &o->spec, true);
+    cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
+    cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
+    cmd->add_option("--log", o->log, "log every exchanged message to this file");
+    cmd->add_flag("--json", o->json, "print one JSON summary line last");
+    cmd->callback([o] { guarded("drive", [&] { drive(o); }); });
+  }
+}
+
+}  // namespace twin::app

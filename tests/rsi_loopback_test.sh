@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The RSI endpoints over loopback: `twin serve` (the fake robot) and `twin drive`
+# (the sensor client) give the same motion as `twin plan` in process, to the last
+# digit, in lock-step; and the robot side handles a silent client, a correction
+# beyond AXISCORRMON and a Limiter violation as a KR C4 does.
+set -u
+twin="$1"
+config="$2"
+dir="$(mktemp -d)"
+trap 'rm -rf "$dir"' EXIT
+failures=0
+passes=0
+check() {  # check NAME CONDITION...
+  local name="$1"; shift
+  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; failures=$((failures + 1)); fi
+}
+field() {  # field FILE KEY: a top-level JSON value
+  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
+}
+port=$((20000 + $$ % 20000))
+motion=(--joint A2 --pose conf1 --payload 76 --seed 3)
+
+"$twin" drive --config "$config" --listen "127.0.0.1:$port" "${motion[@]}" --bounds oracle --json > "$dir/drive.json" &
+client=$!
+sleep 0.3
+"$twin" serve --config "$config" --sensor "127.0.0.1:$port" "${motion[@]}" --lockstep --json > "$dir/serve.json"
+wait "$client"
+"$twin" plan "${motion[@]}" --bounds oracle --json > "$dir/plan.json"
+check "lock-step: no late packets" test "$(field "$dir/serve.json" late_packets)" = 0
+check "lock-step: ended by the client's Stop" test "$(field "$dir/serve.json" ended_by)" = "client stop"
+check "lock-step: the client reached the target" test "$(field "$dir/drive.json" reached)" = True
+check "lock-step: the same final state as twin plan, to the last digit" python3 -c "
+import json
+a = json.load(open('$dir/serve.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
+assert a == b, (a, b)"
+
+# Nobody answers: after exactly --timeout late packets the robot stops (RSI timeout).
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${motion[@]}" --timeout 10 --json > "$dir/silent.json"
+check "silent client: exactly Timeout late packets" test "$(field "$dir/silent.json" late_packets)" = 10
+check "silent client: an RSI timeout" test "$(field "$dir/silent.json" ended_by)" = timeout
+
+# A correction beyond AXISCORRMON ends RSI.
+"$twin" drive --config "$config" --listen "127.0.0.1:$((port + 2))" "${motion[@]}" --bounds oracle --json \
+  > "$dir/drive2.json" &
+client=$!
+sleep 0.3
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 2))" "${motion[@]}" --lockstep --max-correction 5 \
+  --json > "$dir/mon.json"
+kill "$client" 2> /dev/null
+wait "$client" 2> /dev/null
+check "AXISCORRMON: RSI stopped" test "$(field "$dir/mon.json" ended_by)" = AXISCORRMON
+
+# A planner at 100 % of the limits against a monitor with 5 % jitter: a controlled stop.
+"$twin" drive --config "$config" --listen "127.0.0.1:$((port + 3))" "${motion[@]}" --bounds oracle --margin 1 --json \
+  > "$dir/drive3.json" &
+client=$!
+sleep 0.3
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 3))" "${motion[@]}" --lockstep --jitter 0.05 --json \
+  > "$dir/stop.json"
+kill "$client" 2> /dev/null
+wait "$client" 2> /dev/null
+check "Limiter violation: a controlled stop" test "$(field "$dir/stop.json" ended_by)" = "controlled stop"
+check "Limiter violation: the reason is reported" grep -q "the limit at" "$dir/stop.json"
+
+echo "rsi loopback: $passes passed, $failures failed"
+test "$failures" -eq 0
