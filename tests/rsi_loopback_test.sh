@@ -62,5 +62,40 @@ wait "$client" 2> /dev/null
 check "Limiter violation: a controlled stop" test "$(field "$dir/stop.json" ended_by)" = "controlled stop"
 check "Limiter violation: the reason is reported" grep -q "the limit at" "$dir/stop.json"
 
+# A misbehaving client (python, on loopback): each reply is late in its own way,
+# so the robot stops after exactly Timeout of them and never moves.
+responder() {  # responder MODE PORT: answers every <Rob> badly until killed
+  python3 - "$1" "$2" > /dev/null 2>&1 << 'PY' &
+import re, socket, sys
+mode, port = sys.argv[1], int(sys.argv[2])
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", port))
+other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+while True:
+    data, robot = s.recvfrom(65536)
+    ipoc = int(re.search(rb"<IPOC>(\d+)</IPOC>", data).group(1))
+    good = b'<Sen Type="TwinKR210"><AK A1="1.0"/><Stop>0</Stop><IPOC>%d</IPOC></Sen>' % ipoc
+    if mode == "wrong-ipoc": s.sendto(good.replace(b"%d<" % ipoc, b"%d<" % (ipoc + 1)), robot)
+    elif mode == "junk": s.sendto(b"<Sen Type=\"TwinKR210\"><AK A1=\"1.0\"", robot)
+    elif mode == "oversized": s.sendto(b"<Sen>" + b" " * 9000 + b"</Sen>", robot)
+    elif mode == "third": other.sendto(good, robot)
+PY
+  echo $!
+}
+for mode in wrong-ipoc junk oversized third; do
+  p=$((port + 10))
+  pid=$(responder "$mode" "$p")
+  sleep 0.3
+  "$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --timeout 10 --json > "$dir/$mode.json"
+  kill "$pid" 2> /dev/null
+  wait "$pid" 2> /dev/null
+  check "$mode replies: exactly Timeout late packets" test "$(field "$dir/$mode.json" late_packets)" = 10
+  check "$mode replies: an RSI timeout" test "$(field "$dir/$mode.json" ended_by)" = timeout
+  # The bad replies carried A1 = +1 deg: it must never have been applied.
+  check "$mode replies: the robot did not move" python3 -c "
+import json; q = json.load(open('$dir/$mode.json'))['final_position']; assert abs(q['A1']) < 1e-3, q"
+  port=$((port + 1))
+done
+check "third address: its datagrams ignored and counted" test "$(field "$dir/third.json" ignored_datagrams)" -ge 10
+
 echo "rsi loopback: $passes passed, $failures failed"
 test "$failures" -eq 0
