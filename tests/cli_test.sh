@@ -5,12 +5,7 @@ set -u
 twin="$1"
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
-failures=0
-passes=0
-check() {  # check NAME CONDITION...
-  local name="$1"; shift
-  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; failures=$((failures + 1)); fi
-}
+source "$(dirname "$0")/support/check.sh"
 
 # Same seed, same bytes; another seed, other bytes.
 "$twin" record --joint A4 --pose shorter --payload 16 --seed 7 --out "$dir/a.csv" --json > "$dir/a.json"

@@ -8,12 +8,7 @@ twin="$1"
 config="$2"
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
-failures=0
-passes=0
-check() {  # check NAME CONDITION...
-  local name="$1"; shift
-  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; failures=$((failures + 1)); fi
-}
+source "$(dirname "$0")/support/check.sh"
 field() {  # field FILE KEY: a top-level JSON value
   python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
 }

@@ -19,14 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-struct Percentiles {
-  double p50, p99, max;
-};
-Percentiles percentiles(std::vector<double> x) {
-  std::sort(x.begin(), x.end());
-  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
-  return {at(0.5), at(0.99), x.back()};
-}
 
 // A synchronized 7-axis PTP with the heaviest thesis payload, and back.
 struct BenchMotion {

@@ -116,15 +116,6 @@ class PredictedBounds final : public planner::BoundsSource {
   std::array<double, kAxes> previous_j_{};
 };
 
-struct Percentiles {
-  double p50 = 0, p99 = 0, max = 0;
-};
-Percentiles percentiles(std::vector<double> x) {
-  if (x.empty()) return {};
-  std::sort(x.begin(), x.end());
-  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
-  return {at(0.5), at(0.99), x.back()};
-}
 
 std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
   if (spec.planner == "safe-brake") {
@@ -145,6 +136,13 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
 }
 
 }  // namespace
+
+Percentiles percentiles(std::vector<double> x) {
+  if (x.empty()) return {};
+  std::sort(x.begin(), x.end());
+  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
+  return {at(0.5), at(0.99), x.back()};
+}
 
 double wire_value(double kuka) {
   char text[64];

@@ -46,6 +46,12 @@ struct ClosedLoopResult {
   models::JointVector final_position{};  // measured at the end (SI)
 };
 
+// p50, p99 and max of a sample (timings, ratios); zeros for none.
+struct Percentiles {
+  double p50 = 0, p99 = 0, max = 0;
+};
+Percentiles percentiles(std::vector<double> x);
+
 // A correction as it travels in RSI: KUKA units relative to the start, written
 // with six decimals and read back. The in-process loop sends exactly what the RSI
 // client would, so the two give the same motion to the last digit.

@@ -26,15 +26,6 @@ double micros(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
 }
 
-struct Stats {
-  double p50 = 0, p99 = 0, max = 0;
-};
-Stats stats(std::vector<double> x) {
-  if (x.empty()) return {};
-  std::sort(x.begin(), x.end());
-  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
-  return {at(0.5), at(0.99), x.back()};
-}
 
 nlohmann::json kuka_pose(const JointVector& q) {
   nlohmann::json j;
@@ -282,7 +273,7 @@ void drive(DriveOptions* o) {
     final_error = std::max(final_error, std::abs(models::to_kuka(axis, measured[axis]) - models::to_kuka(axis, target[axis])));
   std::vector<double> jitter;
   for (double a : arrival_us) jitter.push_back(std::abs(a - 4000));
-  const Stats c = stats(compute_us), j = stats(jitter);
+  const Percentiles c = percentiles(compute_us), j = percentiles(jitter);
   const bool reached = plan.finished_at() > 0 && final_error < 1e-3;
   const nlohmann::json summary = {
       {"reached", reached},
