@@ -18,7 +18,8 @@ motion=(--joint A2 --pose conf1 --payload 76 --seed 3)
 "$twin" drive --config "$config" --listen "127.0.0.1:$port" "${motion[@]}" --bounds oracle --json > "$dir/drive.json" &
 client=$!
 sleep 0.3
-"$twin" serve --config "$config" --sensor "127.0.0.1:$port" "${motion[@]}" --lockstep --json > "$dir/serve.json"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$port" "${motion[@]}" --lockstep --log "$dir/rob.log" \
+  --json > "$dir/serve.json"
 wait "$client"
 "$twin" plan "${motion[@]}" --bounds oracle --json > "$dir/plan.json"
 check "lock-step: no late packets" test "$(field "$dir/serve.json" late_packets)" = 0
@@ -28,6 +29,32 @@ check "lock-step: the same final state as twin plan, to the last digit" python3 
 import json
 a = json.load(open('$dir/serve.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
 assert a == b, (a, b)"
+
+# The robot's message log becomes a recording (and so does a pcap capture of it).
+"$twin" import --log "$dir/rob.log" --payload 76 --pose conf1 --out "$dir/imported.csv" --json > "$dir/import.json"
+check "import: one sample per <Rob>" test "$(field "$dir/import.json" samples)" -eq "$(grep -c ' rob> ' "$dir/rob.log")"
+check "import: the moving axis found" test "$(field "$dir/import.json" joints)" = A2
+"$twin" derive --in "$dir/imported.csv" --out "$dir/imported_profile.csv" > /dev/null
+check "import: a recording the pipeline reads" test -s "$dir/imported_profile.csv"
+python3 - "$dir/rob.log" "$dir/rob.pcap" "$port" << 'PY'
+import struct, sys
+log, out, port = sys.argv[1], sys.argv[2], int(sys.argv[3])
+payloads = [l.split(" ", 2)[2].rstrip("\n").encode() for l in open(log) if " rob> " in l][:50]
+with open(out, "wb") as f:
+    f.write(struct.pack("<IHHiIII", 0xa1b2c3d4, 2, 4, 0, 0, 65535, 1))  # Ethernet
+    for k, p in enumerate(payloads):
+        udp = struct.pack("!HHHH", 50000, port, 8 + len(p), 0) + p
+        ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), k, 0, 64, 17, 0, bytes([127, 0, 0, 1]), bytes([127, 0, 0, 1]))
+        eth = b"\x00" * 12 + b"\x08\x00"
+        frame = eth + ip + udp
+        f.write(struct.pack("<IIII", k, 4000 * k, len(frame), len(frame)) + frame)
+PY
+"$twin" import --pcap "$dir/rob.pcap" --port "$port" --payload 76 --out "$dir/captured.csv" --json > "$dir/pcap.json"
+check "import: a pcap capture's <Rob> messages" test "$(field "$dir/pcap.json" samples)" -eq 50
+"$twin" import --pcap "$dir/rob.log" --payload 76 --out "$dir/bad.csv" > /dev/null 2> "$dir/err"
+check "import: a file that is not pcap is refused" test $? -ne 0
+check "import: ... in one line naming it" bash -c "test \$(wc -l < '$dir/err') -eq 1 && grep -q rob.log '$dir/err'"
+check "import: ... and nothing written" test ! -e "$dir/bad.csv"
 
 # Nobody answers: after exactly --timeout late packets the robot stops (RSI timeout).
 "$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${motion[@]}" --timeout 10 --json > "$dir/silent.json"

@@ -25,6 +25,7 @@ void register_learning(CLI::App& app);  // derive, train, evaluate, coverage
 void register_plan(CLI::App& app);
 void register_plan_grid(CLI::App& app);
 void register_rsi_endpoints(CLI::App& app);  // serve, drive
+void register_import(CLI::App& app);
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
 // record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there

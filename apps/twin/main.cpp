@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   twin::app::register_plan(app);
   twin::app::register_plan_grid(app);
   twin::app::register_rsi_endpoints(app);
+  twin::app::register_import(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
