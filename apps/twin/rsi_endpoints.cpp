@@ -221,6 +221,9 @@ void drive(DriveOptions* o) {
   int cycles = 0, settle = 0, late = 0, robot_late = 0;
   bool stop_sent = false;
   std::vector<double> compute_us, arrival_us;
+  // Room for about an hour of cycles: the answer path does not allocate.
+  compute_us.reserve(1 << 20);
+  arrival_us.reserve(1 << 20);
   Clock::time_point last_arrival{};
   std::string ended_by;
   const auto t0 = Clock::now();
