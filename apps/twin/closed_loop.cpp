@@ -29,9 +29,6 @@ using Clock = std::chrono::steady_clock;
 using models::JointVector;
 using models::kAxes;
 
-// KUKA units per SI unit of a rate or a distance (deg per rad, or mm per m).
-double kuka_scale(int axis) { return models::to_kuka(axis, 1.0) - models::to_kuka(axis, 0.0); }
-
 // The recorded 100 % profile of the motion, per cycle, SI: position and FFD
 // derivatives (thesis section 2-2) of what the twin measured under the
 // controller's own PTP.
@@ -92,7 +89,7 @@ class PredictedBounds final : public planner::BoundsSource {
     for (int i = 0; i < kAxes; ++i) {
       (*out)[i] = {};
       if (!models_[i]) continue;
-      const double scale = kuka_scale(i);
+      const double scale = models::kuka_per_si(i);
       // The jerk one cycle earlier: the recorded one, or the planner's last command.
       const double j_previous = recorded_ ? recorded_->states[k >= 2 ? std::min(k - 2, recorded_->states.size() - 1) : 0][i].j
                                           : previous_j_[i];
@@ -292,8 +289,8 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   const sim::JointVector measured = controller.measured_position();
   out.final_position = measured;
   for (int axis : axes) {
-    out.final_error = std::max(out.final_error, std::abs(measured[axis] - target[axis]) * kuka_scale(axis));
-    out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * kuka_scale(axis));
+    out.final_error = std::max(out.final_error, std::abs(measured[axis] - target[axis]) * models::kuka_per_si(axis));
+    out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * models::kuka_per_si(axis));
   }
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
   out.time_to_target = finished_at > 0 ? finished_at * 0.004 : 0;

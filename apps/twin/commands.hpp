@@ -97,6 +97,9 @@ struct LearningOptions {
 };
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
 
+// Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
+nlohmann::json kuka_pose(const models::JointVector& q);
+
 struct ClosedLoopSpec;
 // Trains the learned models a closed loop needs on the default dataset where
 // spec.model_dir has none (the envelope for safe-brake, the conservative

@@ -40,7 +40,7 @@ void register_model(CLI::App& app) {
                                 o->motion.spec.payload_kg);
       for (int i = 0; i < models::kAxes; ++i) {
         const auto& l = limits.axis[i];
-        const double k = models::to_kuka(i, 1.0) - models::to_kuka(i, 0.0);  // deg or mm per SI unit
+        const double k = models::kuka_per_si(i);
         axes[models::axis_name(i)] = {{"v", l.velocity * k}, {"a_pos", l.accel_pos * k}, {"a_neg", l.accel_neg * k},
                                       {"j", l.jerk * k}, {"inertia", reference.last_physics().inertia[i]},
                                       {"gravity", reference.last_physics().gravity[i]}};

@@ -34,11 +34,13 @@ nlohmann::json closed_loop_json(const ClosedLoopResult& r) {
           {"cycle_us_p50", r.cycle_us_p50},
           {"cycle_us_p99", r.cycle_us_p99},
           {"cycle_us_max", r.cycle_us_max},
-          {"final_position", [&] {
-             nlohmann::json j;
-             for (int i = 0; i < models::kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, r.final_position[i]);
-             return j;
-           }()}};
+          {"final_position", kuka_pose(r.final_position)}};
+}
+
+nlohmann::json kuka_pose(const models::JointVector& q) {
+  nlohmann::json j;
+  for (int i = 0; i < models::kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
+  return j;
 }
 
 // `with_q2`: plan-grid takes a list of Q2 values instead.

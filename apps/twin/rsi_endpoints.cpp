@@ -27,12 +27,6 @@ double micros(Clock::time_point a, Clock::time_point b) {
 }
 
 
-nlohmann::json kuka_pose(const JointVector& q) {
-  nlohmann::json j;
-  for (int i = 0; i < kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
-  return j;
-}
-
 // Appends every exchanged datagram to a log (one line each: time, direction, text).
 class MessageLog {
  public:

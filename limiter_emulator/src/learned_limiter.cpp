@@ -7,13 +7,6 @@
 namespace twin::limiter {
 namespace fs = std::filesystem;
 
-namespace {
-
-// KUKA units per SI unit of a rate (deg per rad, or mm per m).
-double rate_scale(int axis) { return models::to_kuka(axis, 1.0) - models::to_kuka(axis, 0.0); }
-
-}  // namespace
-
 EnvelopeSet load_envelope_set(const std::string& dir) {
   EnvelopeSet set;
   const fs::path nested = fs::path(dir) / "envelope";
@@ -54,7 +47,7 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
     c.distance = models::to_kuka(axis, target[axis]) - c.start;
     Envelope e;
     if (const Status st = envelopes_[axis]->predict(c, &e); st != Status::kOk) return st;
-    const double scale = rate_scale(axis);
+    const double scale = models::kuka_per_si(axis);
     const bool positive = c.distance > 0;
     lim.velocity = e.peak[kPeakVelocity] / scale;
     lim.accel_pos = e.peak[positive ? kPeakAcceleration : kPeakBraking] / scale;

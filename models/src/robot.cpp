@@ -137,6 +137,8 @@ double from_kuka(int axis, double kuka) {
   return kuka * kPi / 180.0;
 }
 
+double kuka_per_si(int axis) { return to_kuka(axis, 1.0) - to_kuka(axis, 0.0); }
+
 RobotDescription load_robot(const std::string& urdf_path) {
   namespace fs = std::filesystem;
   const std::string& p = urdf_path;

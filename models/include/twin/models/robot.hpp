@@ -30,6 +30,8 @@ bool is_linear(int axis);  // only E1
 // the carriage at 0..4 m along the track (model = kuka/1000 + 4).
 double to_kuka(int axis, double si);
 double from_kuka(int axis, double kuka);
+// KUKA units per SI unit of a distance or its rates: 180/pi (deg per rad) or 1000 (mm per m).
+double kuka_per_si(int axis);
 
 // Everything the controller and the Limiter need to know per axis (SI).
 struct AxisData {
