@@ -7,9 +7,12 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <optional>
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
+#include "sensor_client.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"
@@ -77,7 +80,7 @@ void serve(const ServeOptions& o) {
   MessageLog log(o.log);
 
   std::uint64_t ipoc = 1000;
-  JointVector correction{};
+  JointVector correction{}, total_kuka{};
   int late = 0, late_in_a_row = 0, ignored = 0, cycles = 0;
   std::string ended_by = "max cycles";
   std::vector<std::string> stops;
@@ -137,17 +140,17 @@ void serve(const ServeOptions& o) {
       }
       for (int i = 0; i < kAxes; ++i) {
         const double value = i < 6 ? sen.ak.v[i] : sen.ek.v[0];
-        const double limit = i < 6 ? o.corr_limit_deg : o.corr_limit_deg * 1000;  // E1 in mm
-        const double clamped = std::clamp(value, -limit, limit);  // AXISCORR
-        if (std::abs(clamped) > (i < 6 ? o.max_correction_deg : o.max_correction_deg * 1000)) {
+        const double unit = i < 6 ? 1 : 1000;  // the limits are deg; E1's are mm, x1000
+        // The correction so far, KUKA units from the pose at RSI start: #ABSOLUTE
+        // sends it, #RELATIVE adds to it. AXISCORR clamps the sum, AXISCORRMON watches it.
+        total_kuka[i] = std::clamp(o.relative ? total_kuka[i] + value : value, -o.corr_limit_deg * unit,
+                                   o.corr_limit_deg * unit);
+        if (std::abs(total_kuka[i]) > o.max_correction_deg * unit) {
           stops.push_back(std::string("AXISCORRMON: ") + models::axis_name(i) + " correction " +
-                          std::to_string(value) + " beyond its maximum");
+                          std::to_string(total_kuka[i]) + " beyond its maximum");
           ended_by = "AXISCORRMON";
         }
-        // Corrections are KUKA units relative to the start (absolute) or to the last
-        // cycle (relative); the controller takes SI relative to the start.
-        const double base = o.relative ? models::to_kuka(i, start[i] + correction[i]) : models::to_kuka(i, start[i]);
-        correction[i] = models::from_kuka(i, base + clamped) - start[i];
+        correction[i] = models::from_kuka(i, models::to_kuka(i, start[i]) + total_kuka[i]) - start[i];
       }
       if (ended_by == "AXISCORRMON") break;
     } else {
@@ -167,7 +170,11 @@ void serve(const ServeOptions& o) {
         controller.cycle(correction);
         ++cycles;
       }
-      stops.push_back(controller.stop().describe());
+      std::string reason = controller.stop().describe();
+      // Why a commanded motion halts at speed: the sensor stopped answering.
+      if (late_in_a_row > 0)
+        reason += " (HOLDON held the last correction through " + std::to_string(late_in_a_row) + " late packets)";
+      stops.push_back(reason);
       ended_by = "controlled stop";
       break;
     }
@@ -195,93 +202,134 @@ struct DriveOptions {
   bool relative = false;
   int settle_cycles = 50;
   double silence_s = 5;
+  int quit_after = 0;  // > 0: stop answering after this many cycles, without Stop (a crash)
   bool json = false;
 };
+
+// The moving axes as the robot reports them at RSI start, when they are not where
+// --start says (further than the final-error target): the motion then starts from
+// there, as a client restarted mid-motion must, or one on a cell that stands
+// elsewhere. The other axes must be in the motion's pose; throws naming the axis.
+std::optional<std::vector<double>> adopted_start(const ClosedLoopSpec& spec, const JointVector& start,
+                                                 const JointVector& reported) {
+  constexpr double kTolerance = 1e-3;  // deg or mm
+  bool moved = false;
+  std::vector<double> start_kuka;
+  for (int i = 0; i < kAxes; ++i) {
+    const double off = models::to_kuka(i, reported[i]) - models::to_kuka(i, start[i]);
+    const bool moving = std::find(spec.motion.joints.begin(), spec.motion.joints.end(), i) != spec.motion.joints.end();
+    if (!moving && std::abs(off) > kTolerance) {
+      char why[200];
+      std::snprintf(why, sizeof why, "the robot reports %s = %.4f at RSI start, the pose %s has %.4f: start RSI in the motion's pose",
+                    models::axis_name(i), models::to_kuka(i, reported[i]), spec.motion.pose.c_str(),
+                    models::to_kuka(i, start[i]));
+      throw std::runtime_error(why);
+    }
+    moved = moved || std::abs(off) > kTolerance;
+  }
+  if (!moved) return std::nullopt;
+  for (int axis : spec.motion.joints) start_kuka.push_back(models::to_kuka(axis, reported[axis]));
+  return start_kuka;
+}
 
 void drive(DriveOptions* o) {
   finish_motion_options(&o->motion);
   o->spec.motion = o->motion.spec;
   validate(o->spec);
+  if (o->quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
   const rsi::RsiConfig config = rsi::read_config(o->config);
-  const rsi::Layout layout(config);
   rsi::UdpSocket socket(rsi::Endpoint::parse(o->listen, "--listen"));
   ensure_models(o->spec);
   const models::RobotDescription robot = models::load_default_robot();
-  StreamingPlanner plan(robot, o->spec);
-  const JointVector start = plan.start(), target = plan.target();
+  auto plan = std::make_unique<StreamingPlanner>(robot, o->spec);
+  SensorClient::Options client_options;
+  client_options.relative = o->relative;
+  client_options.settle_cycles = o->settle_cycles + 8;  // + the controller's latency
+  auto client = std::make_unique<SensorClient>(config, plan.get(), client_options);
   MessageLog log(o->log);
   char in[rsi::kMaxDatagram + 1], out[rsi::kMaxDatagram];
-  JointVector command = start, previous = start, measured = start;
-  int cycles = 0, settle = 0, late = 0, robot_late = 0;
-  bool stop_sent = false;
+  JointVector measured = plan->start();
+  int cycles = 0, robot_late = 0;
   std::vector<double> compute_us, arrival_us;
   // Room for about an hour of cycles: the answer path does not allocate.
   compute_us.reserve(1 << 20);
   arrival_us.reserve(1 << 20);
   Clock::time_point last_arrival{};
-  std::string ended_by;
+  std::string ended_by, restart_note;
   const auto t0 = Clock::now();
-  while (!stop_sent) {
+  while (!client->stop_sent()) {
+    if (o->quit_after > 0 && cycles >= o->quit_after) {
+      ended_by = "quit after " + std::to_string(cycles) + " cycles (--quit-after)";
+      break;
+    }
     rsi::Endpoint from;
-    const long got = socket.receive(in, rsi::kMaxDatagram, &from, static_cast<long>(o->silence_s * 1e6));
+    long got = socket.receive(in, rsi::kMaxDatagram, &from, static_cast<long>(o->silence_s * 1e6));
     if (got == 0) {
       ended_by = "the robot went silent";
       break;
     }
     if (got < 0 || got > static_cast<long>(rsi::kMaxDatagram)) continue;
-    const auto arrival = Clock::now();
+    auto arrival = Clock::now();
     log.add(micros(t0, arrival) * 1e-6, "<rob", in, got);
     rsi::RobotMessage rob;
     const rsi::ParseStatus status = rsi::parse_robot_message(std::string_view(in, got), &rob);
-    if (status == rsi::ParseStatus::kEmpty) continue;  // older RSI's first packet
-    if (status != rsi::ParseStatus::kOk) continue;     // not answerable; the robot counts it late
+    if (status != rsi::ParseStatus::kOk) continue;  // older RSI's empty first packet, or unanswerable: late
+    if (cycles == 0) {
+      // Set-up, once, off the cycle path: plan from where the robot stands.
+      if (const auto start_kuka = adopted_start(o->spec, plan->start(), reported_pose(rob, plan->start()))) {
+        o->spec.motion.start_kuka = *start_kuka;
+        client.reset();
+        plan = std::make_unique<StreamingPlanner>(robot, o->spec);
+        client = std::make_unique<SensorClient>(config, plan.get(), client_options);
+        restart_note = "planned from the robot's pose at RSI start, not --start";
+        std::fprintf(stderr, "drive: %s\n", restart_note.c_str());
+        // Robots that came in meanwhile are past; answer the newest one.
+        rsi::RobotMessage newer;
+        for (long more; (more = socket.receive(in, rsi::kMaxDatagram, &from, 0)) > 0;) {
+          if (more <= static_cast<long>(rsi::kMaxDatagram) &&
+              rsi::parse_robot_message(std::string_view(in, more), &newer) == rsi::ParseStatus::kOk) {
+            rob = newer;
+            arrival = Clock::now();
+          }
+        }
+      }
+    }
     if (cycles > 0) arrival_us.push_back(micros(last_arrival, arrival));
     last_arrival = arrival;
     robot_late = static_cast<int>(rob.delay);
-    for (int i = 0; i < 6; ++i) measured[i] = models::from_kuka(i, rob.aipos.v[i]);
-    if (rob.eipos.present) measured[models::kE1] = models::from_kuka(models::kE1, rob.eipos.v[0]);
-    // Every <Rob> gets the next command (the planner works at the robot's pace).
-    const planner::Result r = plan.step(&command);
-    rsi::SensorMessage sen;
-    sen.ipoc = rob.ipoc;
-    for (int i = 0; i < kAxes; ++i) {
-      const double base = o->relative ? models::to_kuka(i, previous[i]) : models::to_kuka(i, start[i]);
-      const double value = models::to_kuka(i, command[i]) - base;  // written with six decimals
-      if (i < 6) sen.ak.v[i] = value;
-      else sen.ek.v[0] = value;
-    }
-    previous = command;
-    // Hold the target as long as `twin plan` does (settle + the 7-cycle latency after
-    // the finishing cycle), then Stop: the robot runs no cycle on a Stop.
-    if (r != planner::Result::kWorking && ++settle > o->settle_cycles + 8) {
-      sen.stop = true;
-      stop_sent = true;
-      ended_by = "motion done";
-    }
-    const size_t n = layout.write_sensor(sen, out, sizeof out);
+    measured = reported_pose(rob, measured);
+    const size_t n = client->answer(rob, out, sizeof out);
     socket.send_to(from, out, n);
     compute_us.push_back(micros(arrival, Clock::now()));
     log.add(micros(t0, Clock::now()) * 1e-6, "sen>", out, n);
     ++cycles;
   }
-  late = robot_late;
+  if (client->stop_sent()) ended_by = "motion done";
+  const JointVector& target = plan->target();
   double final_error = 0;
   for (int axis : o->spec.motion.joints)
     final_error = std::max(final_error, std::abs(models::to_kuka(axis, measured[axis]) - models::to_kuka(axis, target[axis])));
   std::vector<double> jitter;
   for (double a : arrival_us) jitter.push_back(std::abs(a - 4000));
   const Percentiles c = percentiles(compute_us), j = percentiles(jitter);
-  const bool reached = plan.finished_at() > 0 && final_error < 1e-3;
+  const bool reached = client->stop_sent() && plan->finished_at() > 0 && final_error < 1e-3;
+  // The client sees no controlled stop itself: a robot that goes silent before the
+  // motion is done has stopped (a Limiter violation or an RSI timeout on its side).
+  nlohmann::json stop_reasons = nlohmann::json::array();
+  if (!client->stop_sent() && cycles > 0 && ended_by == "the robot went silent")
+    stop_reasons.push_back("the robot stopped sending before the motion was done");
   const nlohmann::json summary = {
       {"reached", reached},
-      {"stops", 0},
-      {"stop_reasons", nlohmann::json::array()},
-      {"planner_result", planner::to_string(plan.result())},
-      {"time_ratio", plan.finished_at() > 0 ? plan.finished_at() * 0.004 / plan.ptp_time() : 0},
+      {"stops", stop_reasons.size()},
+      {"stop_reasons", stop_reasons},
+      {"planner_result", planner::to_string(plan->result())},
+      {"time_ratio", plan->finished_at() > 0 ? plan->finished_at() * 0.004 / plan->ptp_time() : 0},
       {"final_error", final_error},
       {"final_position", kuka_pose(measured)},
+      {"start", kuka_pose(plan->start())},
+      {"restart", restart_note},
       {"cycles", cycles},
-      {"late_packets", late},
+      {"late_packets", robot_late},
       {"cycle_us_p50", c.p50},
       {"cycle_us_p99", c.p99},
       {"cycle_us_max", c.max},
@@ -293,7 +341,7 @@ void drive(DriveOptions* o) {
   else
     std::printf("drive: %s, %d cycles, %d late packets (robot's count), answer p99 %.1f us, arrival jitter p99 %.1f us; "
                 "%s\n",
-                reached ? "reached" : "NOT reached", cycles, late, c.p99, j.p99, ended_by.c_str());
+                reached ? "reached" : "NOT reached", cycles, robot_late, c.p99, j.p99, ended_by.c_str());
 }
 
 }  // namespace
@@ -335,6 +383,7 @@ void register_rsi_endpoints(CLI::App& app) {
     add_closed_loop_options(cmd, &o->spec, true);
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
     cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
+    cmd->add_option("--quit-after", o->quit_after, "stop answering after this many cycles, sending no Stop (a crash)");
     cmd->add_option("--log", o->log, "log every exchanged message to this file");
     cmd->add_flag("--json", o->json, "print one JSON summary line last");
     cmd->callback([o] { guarded("drive", [&] { drive(o); }); });
