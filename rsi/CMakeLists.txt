@@ -1,10 +1,16 @@
 find_package(tinyxml2 REQUIRED)
 
+# The shipped example config, built in (rsi::example_config_text()).
+file(READ config/rsi_ethernet.xml TWIN_RSI_EXAMPLE_CONFIG)
+configure_file(src/example_config.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/example_config.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS config/rsi_ethernet.xml)
+
 # The message layer on its own: config file, parse and write both directions.
 add_library(twin_rsi
   src/config.cpp
   src/message.cpp
-  src/udp.cpp)
+  src/udp.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/example_config.cpp)
 target_include_directories(twin_rsi PUBLIC include)
 target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
 

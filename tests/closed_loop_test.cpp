@@ -2,8 +2,10 @@
 // twin's reference Limiter as the truth and its monitor stopping what exceeds it.
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
 #include "closed_loop.hpp"
 #include "mujoco_test_env.hpp"
+#include "sensor_client.hpp"
 
 namespace twin::app {
 namespace {
@@ -80,6 +82,37 @@ TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw
               r.stops.empty() ? "" : r.stops[0].describe().c_str());
   EXPECT_FALSE(r.reached);
   EXPECT_TRUE(!r.stops.empty() || r.planner_result == "infeasible");
+}
+
+TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
+  // The RSI client's whole cycle: parse a <Rob>, step the planner, write the <Sen>.
+  const rsi::RsiConfig config = rsi::read_config_or_example("");
+  const rsi::Layout robot_layout(config);
+  StreamingPlanner plan(robot(), motion({1}, "conf1", 76, 1));
+  SensorClient client(config, &plan, {});
+  rsi::RobotMessage rob;
+  rob.aipos.present = rob.eipos.present = true;
+  char rob_text[rsi::kMaxDatagram], sen_text[rsi::kMaxDatagram];
+  long allocations = 0;
+  int cycles = 0;
+  rsi::SensorMessage last;
+  while (!client.stop_sent() && cycles < 5000) {
+    rob.ipoc = 1000 + 4 * cycles;
+    const size_t n = robot_layout.write_robot(rob, rob_text, sizeof rob_text);
+    twin::testing::CountAllocations counting;
+    rsi::RobotMessage received;
+    ASSERT_EQ(rsi::parse_robot_message(std::string_view(rob_text, n), &received), rsi::ParseStatus::kOk);
+    const size_t m = client.answer(received, sen_text, sizeof sen_text);
+    ASSERT_GT(m, 0u);
+    ASSERT_EQ(rsi::parse_sensor_message(std::string_view(sen_text, m), config.sentype, &last), rsi::ParseStatus::kOk);
+    allocations += counting.count();
+    EXPECT_EQ(last.ipoc, rob.ipoc);
+    ++cycles;
+  }
+  EXPECT_TRUE(client.stop_sent());
+  EXPECT_EQ(allocations, 0);
+  // The last correction is the motion, start to target, in deg.
+  EXPECT_NEAR(last.ak.v[1], models::to_kuka(1, plan.target()[1]) - models::to_kuka(1, plan.start()[1]), 1e-6);
 }
 
 TEST_F(ClosedLoop, BadOptionsAreRefused) {

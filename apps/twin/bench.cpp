@@ -10,6 +10,8 @@
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
+#include "sensor_client.hpp"
+#include "twin/rsi/udp.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/models/robot.hpp"
 
@@ -115,6 +117,75 @@ nlohmann::json bench_planner(const models::RobotDescription& robot, bool print) 
           {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}}};
 }
 
+// The sensor's cycle as a cell sees it, over loopback UDP: a <Rob> arrives, is
+// parsed, safe-brake steps on its learned bounds, the <Sen> is written and sent.
+// Timed from the receive's return to the send's return (answer), and from the
+// robot's send to the answer's arrival (round trip). The robot side here only
+// echoes the commands as its pose: this times the client, not the twin.
+nlohmann::json bench_rsi(const models::RobotDescription& robot, bool print) {
+  const rsi::RsiConfig config = rsi::read_config_or_example("");
+  const rsi::Layout layout(config);
+  rsi::UdpSocket robot_socket(rsi::Endpoint::parse("127.0.0.1:0", "robot")),
+      sensor_socket(rsi::Endpoint::parse("127.0.0.1:0", "sensor"));
+  const rsi::Endpoint sensor_at = sensor_socket.local();
+  ClosedLoopSpec base;
+  base.bounds = "real";
+  base.motion.joints = {0};
+  ensure_models(base);
+  std::vector<double> answer_us, round_trip_us;
+  char rob_text[rsi::kMaxDatagram], in[rsi::kMaxDatagram + 1], out[rsi::kMaxDatagram];
+  int lost = 0;
+  for (const std::string& pose : sim::pose_names())
+    for (double payload : {6.0, 76.0}) {
+      ClosedLoopSpec spec = base;
+      spec.motion.pose = pose;
+      spec.motion.payload_kg = payload;
+      StreamingPlanner plan(robot, spec);
+      SensorClient client(config, &plan, {});
+      rsi::RobotMessage rob;
+      rob.aipos.present = rob.eipos.present = true;
+      for (int i = 0; i < 6; ++i) rob.aipos.v[i] = models::to_kuka(i, plan.start()[i]);
+      rob.eipos.v[0] = models::to_kuka(models::kE1, plan.start()[models::kE1]);
+      for (std::uint64_t ipoc = 1000; !client.stop_sent(); ipoc += 4) {
+        rob.ipoc = ipoc;
+        const size_t n = layout.write_robot(rob, rob_text, sizeof rob_text);
+        const auto sent = Clock::now();
+        robot_socket.send_to(sensor_at, rob_text, n);
+        rsi::Endpoint from;
+        const long got = sensor_socket.receive(in, rsi::kMaxDatagram, &from, 1000000);
+        const auto t0 = Clock::now();
+        rsi::RobotMessage received;
+        if (got <= 0 || rsi::parse_robot_message(std::string_view(in, got), &received) != rsi::ParseStatus::kOk)
+          throw std::runtime_error("bench --rsi: a <Rob> was lost on loopback");
+        const size_t m = client.answer(received, out, sizeof out);
+        sensor_socket.send_to(from, out, m);
+        const auto t1 = Clock::now();
+        rsi::SensorMessage sen;
+        const long back = robot_socket.receive(in, rsi::kMaxDatagram, &from, 1000000);
+        const auto t2 = Clock::now();
+        if (back <= 0 || rsi::parse_sensor_message(std::string_view(in, back), config.sentype, &sen) != rsi::ParseStatus::kOk ||
+            sen.ipoc != ipoc) {
+          ++lost;
+          continue;
+        }
+        answer_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+        round_trip_us.push_back(std::chrono::duration<double, std::micro>(t2 - sent).count());
+        for (int i = 0; i < 6; ++i) rob.aipos.v[i] = models::to_kuka(i, plan.start()[i]) + sen.ak.v[i];
+        rob.eipos.v[0] = models::to_kuka(models::kE1, plan.start()[models::kE1]) + sen.ek.v[0];
+      }
+    }
+  const Percentiles a = percentiles(answer_us), r = percentiles(round_trip_us);
+  if (print) {
+    std::printf("RSI client cycle (receive, parse, safe-brake step with learned bounds, write, send), A1, %zu cycles:\n",
+                answer_us.size());
+    std::printf("  answer: p50 %.1f us  p99 %.1f us  max %.1f us;  round trip on loopback: p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                a.p50, a.p99, a.max, r.p50, r.p99, r.max);
+  }
+  return {{"cycles", answer_us.size()}, {"lost", lost},
+          {"answer_us", {{"p50", a.p50}, {"p99", a.p99}, {"max", a.max}}},
+          {"round_trip_us", {{"p50", r.p50}, {"p99", r.p99}, {"max", r.max}}}};
+}
+
 }  // namespace
 
 void register_bench(CLI::App& app) {
@@ -124,6 +195,7 @@ void register_bench(CLI::App& app) {
     bool grid = false;
     bool learning = false;
     bool planner = false;
+    bool rsi = false;
     int predictions = 20000;
     std::string data;
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
@@ -137,6 +209,9 @@ void register_bench(CLI::App& app) {
   cmd->add_flag("--planner", o->planner,
                 "also time safe-brake's cycle (bounds included) in closed loop: the test split's single-axis motions, "
                 "and 7-axis motions");
+  cmd->add_flag("--rsi", o->rsi,
+                "also time the RSI client's cycle over loopback UDP: receive, parse, plan, write, send (A1, the 8 test "
+                "split motions)");
   cmd->add_option("--predictions", o->predictions, "timed single predictions per model (--learning)")
       ->capture_default_str();
   cmd->add_option("--data", o->data, "recordings for --learning (default: the thesis grid, recorded on first use)");
@@ -212,6 +287,7 @@ void register_bench(CLI::App& app) {
       }
       if (o->learning) summary["learning"] = bench_learning(o->data, o->joints, o->predictions, !o->json);
       if (o->planner) summary["planner"] = bench_planner(robot, !o->json);
+      if (o->rsi) summary["rsi"] = bench_rsi(robot, !o->json);
       if (o->json) std::cout << summary.dump() << std::endl;
     });
   });

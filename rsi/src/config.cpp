@@ -88,4 +88,8 @@ RsiConfig read_config(const std::string& path) {
   return parse_config(text.str(), path);
 }
 
+RsiConfig read_config_or_example(const std::string& path) {
+  return path.empty() ? parse_config(example_config_text(), "the built-in rsi_ethernet.xml") : read_config(path);
+}
+
 }  // namespace twin::rsi

@@ -40,4 +40,9 @@ RsiConfig read_config(const std::string& path);
 // The same from text (`label` names it in errors).
 RsiConfig parse_config(const std::string& text, const std::string& label);
 
+// config/rsi_ethernet.xml as shipped (this cell, with E1), built into the program.
+const char* example_config_text();
+// `path`, or the built-in example when it is empty.
+RsiConfig read_config_or_example(const std::string& path);
+
 }  // namespace twin::rsi
