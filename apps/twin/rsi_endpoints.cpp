@@ -61,7 +61,7 @@ struct ServeOptions {
 };
 
 void serve(const ServeOptions& o) {
-  const rsi::RsiConfig config = rsi::read_config(o.config);
+  const rsi::RsiConfig config = rsi::read_config_or_example(o.config);
   const rsi::Layout layout(config);
   const rsi::Endpoint sensor = rsi::Endpoint::parse(o.sensor, "--sensor");
   rsi::UdpSocket socket(rsi::Endpoint::parse(o.bind, "--bind"));
@@ -237,7 +237,7 @@ void drive(DriveOptions* o) {
   o->spec.motion = o->motion.spec;
   validate(o->spec);
   if (o->quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
-  const rsi::RsiConfig config = rsi::read_config(o->config);
+  const rsi::RsiConfig config = rsi::read_config_or_example(o->config);
   rsi::UdpSocket socket(rsi::Endpoint::parse(o->listen, "--listen"));
   ensure_models(o->spec);
   const models::RobotDescription robot = models::load_default_robot();
@@ -352,7 +352,7 @@ void register_rsi_endpoints(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand("serve", "the fake robot: the twin behind the RSI protocol (sends <Rob> every 4 ms)");
     auto* o = new ServeOptions;
-    cmd->add_option("--config", o->config, "RSI Ethernet config XML")->required();
+    cmd->add_option("--config", o->config, "RSI Ethernet config XML (default: the shipped example, built in)");
     cmd->add_option("--sensor", o->sensor, "the sensor's ADDR:PORT (where <Rob> goes)")->required();
     cmd->add_option("--bind", o->bind, "this robot's own ADDR:PORT")->capture_default_str();
     add_motion_options(cmd, &o->motion);
@@ -377,7 +377,7 @@ void register_rsi_endpoints(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand("drive", "the sensor client: answers each <Rob> with the planner's next correction");
     auto* o = new DriveOptions;
-    cmd->add_option("--config", o->config, "RSI Ethernet config XML (the cell's)")->required();
+    cmd->add_option("--config", o->config, "the cell's RSI Ethernet config XML (default: the shipped example, built in)");
     cmd->add_option("--listen", o->listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
     add_motion_options(cmd, &o->motion);
     add_closed_loop_options(cmd, &o->spec, true);
