@@ -60,21 +60,33 @@ check "import: one sample per <Rob>" test "$(field "$dir/import.json" samples)" 
 check "import: the moving axis found" test "$(field "$dir/import.json" joints)" = A2
 "$twin" derive --in "$dir/imported.csv" --out "$dir/imported_profile.csv" > /dev/null
 check "import: a recording the pipeline reads" test -s "$dir/imported_profile.csv"
-python3 - "$dir/rob.log" "$dir/rob.pcap" "$port" << 'PY'
+python3 - "$dir/rob.log" "$dir/rob" "$port" << 'PY'
 import struct, sys
 log, out, port = sys.argv[1], sys.argv[2], int(sys.argv[3])
 payloads = [l.split(" ", 2)[2].rstrip("\n").encode() for l in open(log) if " rob> " in l][:50]
-with open(out, "wb") as f:
-    f.write(struct.pack("<IHHiIII", 0xa1b2c3d4, 2, 4, 0, 0, 65535, 1))  # Ethernet
-    for k, p in enumerate(payloads):
-        udp = struct.pack("!HHHH", 50000, port, 8 + len(p), 0) + p
-        ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), k, 0, 64, 17, 0, bytes([127, 0, 0, 1]), bytes([127, 0, 0, 1]))
-        eth = b"\x00" * 12 + b"\x08\x00"
-        frame = eth + ip + udp
+frames = []
+for k, p in enumerate(payloads):
+    udp = struct.pack("!HHHH", 50000, port, 8 + len(p), 0) + p
+    ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), k, 0, 64, 17, 0, bytes([127, 0, 0, 1]), bytes([127, 0, 0, 1]))
+    frames.append(b"\x00" * 12 + b"\x08\x00" + ip + udp)  # Ethernet
+with open(out + ".pcap", "wb") as f:
+    f.write(struct.pack("<IHHiIII", 0xa1b2c3d4, 2, 4, 0, 0, 65535, 1))
+    for k, frame in enumerate(frames):
         f.write(struct.pack("<IIII", k, 4000 * k, len(frame), len(frame)) + frame)
+def block(kind, body):  # pcapng: type, total length, body (padded to 4), total length
+    body += b"\x00" * (-len(body) % 4)
+    return struct.pack("<II", kind, 12 + len(body)) + body + struct.pack("<I", 12 + len(body))
+with open(out + ".pcapng", "wb") as f:
+    f.write(block(0x0A0D0D0A, struct.pack("<IHHq", 0x1A2B3C4D, 1, 0, -1)))  # section header
+    f.write(block(1, struct.pack("<HHI", 1, 0, 65535)))                      # interface: Ethernet
+    for k, frame in enumerate(frames):
+        t = 4000 * k
+        f.write(block(6, struct.pack("<IIIII", 0, t >> 32, t & 0xffffffff, len(frame), len(frame)) + frame))
 PY
 "$twin" import --pcap "$dir/rob.pcap" --port "$port" --payload 76 --out "$dir/captured.csv" --json > "$dir/pcap.json"
 check "import: a pcap capture's <Rob> messages" test "$(field "$dir/pcap.json" samples)" -eq 50
+"$twin" import --pcap "$dir/rob.pcapng" --port "$port" --payload 76 --out "$dir/captured_ng.csv" --json > "$dir/pcapng.json"
+check "import: a pcapng capture's, the same recording" cmp "$dir/captured.csv" "$dir/captured_ng.csv"
 "$twin" import --pcap "$dir/rob.log" --payload 76 --out "$dir/bad.csv" > /dev/null 2> "$dir/err"
 check "import: a file that is not pcap is refused" test $? -ne 0
 check "import: ... in one line naming it" bash -c "test \$(wc -l < '$dir/err') -eq 1 && grep -q rob.log '$dir/err'"

@@ -6,3 +6,8 @@ target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter
 add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp)
 target_link_libraries(twin PRIVATE twin_closed_loop twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
   nlohmann_json::nlohmann_json Threads::Threads)
+
+# twin import reads captures (pcap and pcapng) through libpcap.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+target_link_libraries(twin PRIVATE PkgConfig::PCAP)

@@ -1,9 +1,12 @@
 // twin import: RSI traffic (a message log of twin serve/drive, or a pcap capture
 // of a cell's RSI port, as the thesis took with Wireshark) into a recording CSV,
 // so that real-cell data enters the learned Limiter's pipeline unchanged.
+#include <pcap/pcap.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <iostream>
 #include <sstream>
 
@@ -54,51 +57,34 @@ std::vector<Sample> read_log(const std::string& path) {
   return samples;
 }
 
-std::uint32_t u32(const unsigned char* p, bool swap) {
-  const std::uint32_t v = p[0] | (p[1] << 8) | (p[2] << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
-  return swap ? __builtin_bswap32(v) : v;
-}
-
-// A classic pcap file: the UDP payloads to or from `port` (0 = any) that are <Rob>.
+// A capture (pcap or pcapng, through libpcap): the UDP payloads to or from `port`
+// (0 = any) that are <Rob>.
 std::vector<Sample> read_pcap(const std::string& path, int port) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
-  if (bytes.size() < 24) throw std::runtime_error(path + ": too short for a pcap file");
-  const std::uint32_t magic = u32(b, false);
-  bool swap;
-  if (magic == 0xa1b2c3d4 || magic == 0xa1b23c4d) swap = false;
-  else if (magic == 0xd4c3b2a1 || magic == 0x4d3cb2a1) swap = true;
-  else throw std::runtime_error(path + ": not a pcap file (pcapng is not read; save as pcap)");
-  const std::uint32_t link = u32(b + 20, swap);
+  char why[PCAP_ERRBUF_SIZE] = "";
+  const std::unique_ptr<pcap_t, void (*)(pcap_t*)> capture(pcap_open_offline(path.c_str(), why), pcap_close);
+  if (!capture) throw std::runtime_error(path + ": not a pcap or pcapng capture (" + why + ")");
+  const int link = pcap_datalink(capture.get());
+  if (link != DLT_EN10MB && link != DLT_NULL && link != DLT_LOOP && link != DLT_LINUX_SLL && link != DLT_RAW &&
+      link != DLT_IPV4)
+    throw std::runtime_error(path + ": link type " + std::to_string(link) +
+                             " is not read (Ethernet, loopback, Linux cooked, raw IP are)");
   std::vector<Sample> samples;
-  size_t at = 24;
-  int packet = 0;
-  while (at + 16 <= bytes.size()) {
+  pcap_pkthdr* header;
+  const unsigned char* p;
+  int packet = 0, status;
+  while ((status = pcap_next_ex(capture.get(), &header, &p)) == 1) {
     ++packet;
-    const std::uint32_t length = u32(b + at + 8, swap);
-    at += 16;
-    if (at + length > bytes.size()) throw std::runtime_error(path + ": packet " + std::to_string(packet) + " is truncated");
-    const unsigned char* p = b + at;
-    size_t n = length, offset;
-    // Link layer: Ethernet (with a VLAN tag), BSD loopback, Linux cooked, raw IP.
-    if (link == 1) {
+    const size_t n = header->caplen;
+    size_t offset = 0;
+    if (link == DLT_EN10MB) {
       offset = 14;
-      if (n >= 18 && p[12] == 0x81 && p[13] == 0x00) offset = 18;
-      if (n < offset || p[offset - 2] != 0x08 || p[offset - 1] != 0x00) offset = 0;  // not IPv4
-    } else if (link == 0) {
+      if (n >= 18 && p[12] == 0x81 && p[13] == 0x00) offset = 18;  // a VLAN tag
+      if (n < offset || p[offset - 2] != 0x08 || p[offset - 1] != 0x00) continue;  // not IPv4
+    } else if (link == DLT_NULL || link == DLT_LOOP) {
       offset = 4;
-    } else if (link == 113) {
+    } else if (link == DLT_LINUX_SLL) {
       offset = 16;
-    } else if (link == 101) {
-      offset = 0;
-      if (n == 0 || (p[0] >> 4) != 4) offset = n + 1;
-    } else {
-      throw std::runtime_error(path + ": link type " + std::to_string(link) + " is not read (Ethernet, loopback, SLL, raw IP are)");
     }
-    at += length;
-    if (offset == 0 && link == 1) continue;
     if (offset + 20 > n || (p[offset] >> 4) != 4 || p[offset + 9] != 17) continue;  // IPv4 UDP only
     const size_t ip_header = (p[offset] & 0x0f) * 4, udp = offset + ip_header;
     if (udp + 8 > n) continue;
@@ -107,6 +93,8 @@ std::vector<Sample> read_pcap(const std::string& path, int port) {
     const std::string_view payload(reinterpret_cast<const char*>(p + udp + 8), n - udp - 8);
     add_robot_message(payload, &samples);  // <Sen> and anything else is not a sample
   }
+  if (status == PCAP_ERROR)
+    throw std::runtime_error(path + ": after packet " + std::to_string(packet) + ": " + pcap_geterr(capture.get()));
   return samples;
 }
 
