@@ -1,6 +1,11 @@
 // twin serve (the fake robot: the twin behind the RSI protocol) and twin drive
 // (the sensor client a user deploys: the planner answering each <Rob>).
+#include <sched.h>
+#include <sys/mman.h>
 #include <time.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <chrono>
@@ -30,6 +35,21 @@ double micros(Clock::time_point a, Clock::time_point b) {
 }
 
 
+// A late answer at speed is a controlled stop (HOLDON halts the command), so an
+// endpoint that shares its cores runs at a real-time priority, its memory locked
+// (no page faults mid-cycle), as a sensor PC does. 0 leaves the process as it is.
+void enter_realtime(int priority) {
+  if (priority == 0) return;
+  if (priority < 1 || priority > 99) throw std::invalid_argument("--rt-priority: expected 1..99 (0 = off)");
+  sched_param param{};
+  param.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0)
+    throw std::runtime_error(std::string("--rt-priority: SCHED_FIFO refused (") + std::strerror(errno) +
+                             "; needs root or CAP_SYS_NICE)");
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    throw std::runtime_error(std::string("--rt-priority: cannot lock memory (") + std::strerror(errno) + ")");
+}
+
 // Appends every exchanged datagram to a log (one line each: time, direction, text).
 class MessageLog {
  public:
@@ -57,6 +77,7 @@ struct ServeOptions {
   double max_correction_deg = 400;  // AXISCORRMON: beyond this RSI stops
   int max_cycles = 100000;
   double jitter = 0.005;
+  int rt_priority = 0;
   bool json = false;
 };
 
@@ -78,6 +99,7 @@ void serve(const ServeOptions& o) {
   sim::RsiController controller(twin, *truth, rsi_options);
   controller.start(start);
   MessageLog log(o.log);
+  enter_realtime(o.rt_priority);
 
   std::uint64_t ipoc = 1000;
   JointVector correction{}, total_kuka{};
@@ -203,6 +225,7 @@ struct DriveOptions {
   int settle_cycles = 50;
   double silence_s = 5;
   int quit_after = 0;  // > 0: stop answering after this many cycles, without Stop (a crash)
+  int rt_priority = 0;
   bool json = false;
 };
 
@@ -256,6 +279,7 @@ void drive(DriveOptions* o) {
   arrival_us.reserve(1 << 20);
   Clock::time_point last_arrival{};
   std::string ended_by, restart_note;
+  enter_realtime(o->rt_priority);
   const auto t0 = Clock::now();
   while (!client->stop_sent()) {
     if (o->quit_after > 0 && cycles >= o->quit_after) {
@@ -365,6 +389,8 @@ void register_rsi_endpoints(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--max-cycles", o->max_cycles, "end after this many cycles")->capture_default_str();
     cmd->add_option("--jitter", o->jitter, "relative jitter of the limit monitor")->capture_default_str();
+    cmd->add_option("--rt-priority", o->rt_priority, "run the cycle at this SCHED_FIFO priority, memory locked (0 = off)")
+        ->capture_default_str();
     cmd->add_option("--log", o->log, "log every exchanged message to this file");
     cmd->add_flag("--json", o->json, "print one JSON summary line last");
     cmd->callback([o] {
@@ -383,6 +409,8 @@ void register_rsi_endpoints(CLI::App& app) {
     add_closed_loop_options(cmd, &o->spec, true);
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
     cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
+    cmd->add_option("--rt-priority", o->rt_priority, "answer at this SCHED_FIFO priority, memory locked (0 = off)")
+        ->capture_default_str();
     cmd->add_option("--quit-after", o->quit_after, "stop answering after this many cycles, sending no Stop (a crash)");
     cmd->add_option("--log", o->log, "log every exchanged message to this file");
     cmd->add_flag("--json", o->json, "print one JSON summary line last");
