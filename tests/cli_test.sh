@@ -113,6 +113,10 @@ done
 check "plan: reached without stops" grep -q '"reached":true.*"stops":0' "$dir/plan.json"
 refused "plan: unknown planner" "--planner" plan --planner rrt
 refused "plan: unknown bounds" "--bounds" plan --bounds psychic
+refused "serve: a bad real-time priority" "--rt-priority" serve --sensor 127.0.0.1:9 --rt-priority 120
+refused "drive: a bad real-time priority" "--rt-priority" drive --listen 127.0.0.1:0 --bounds oracle --rt-priority -3
+refused "serve: a config file that is not there" "nowhere.xml" serve --sensor 127.0.0.1:9 --config "$dir/nowhere.xml"
+refused "drive: a bad listen address" "--listen" drive --listen localhost --bounds oracle
 "$twin" plan-grid --joint A1 --planners safe-brake --bounds oracle --out "$dir/pg" --json > "$dir/pg.json" 2> /dev/null
 check "plan-grid: a CSV row per run (8 motions of the test split)" test "$(grep -c '^safe-brake' "$dir/pg/runs.csv")" -eq 8
 check "plan-grid: the tables" grep -q "time ratio to the controller's PTP" "$dir/pg/tables.md"
