@@ -14,5 +14,8 @@ target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)
 
-add_test(NAME rsi_loopback_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh $<TARGET_FILE:twin>
-  ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml)
+# The RSI endpoints over loopback, one test per section of the script.
+foreach(section lockstep timeout axiscorr axiscorrmon limiter-violation restart wrong-ipoc junk oversized third)
+  add_test(NAME rsi_loopback.${section} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh
+    $<TARGET_FILE:twin> ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml ${section})
+endforeach()

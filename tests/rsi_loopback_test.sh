@@ -1,18 +1,19 @@
 #!/usr/bin/env bash
 # The RSI endpoints over loopback: `twin serve` (the fake robot) and `twin drive`
 # (the sensor client) give the same motion as `twin plan` in process, to the last
-# digit, in lock-step; and the robot side handles a silent client, a correction
-# beyond AXISCORRMON and a Limiter violation as a KR C4 does.
+# digit, in lock-step; and the robot side meets each fault as a KR C4 does.
+# Usage: rsi_loopback_test.sh TWIN CONFIG SECTION (one ctest test per section).
 set -u
 twin="$1"
 config="$2"
+section="$3"
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
 source "$(dirname "$0")/support/check.sh"
 field() {  # field FILE KEY: a top-level JSON value
   python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
 }
-port=$((20000 + $$ % 20000))
+port=$((20000 + $$ % 2000 * 16))  # 16 ports per run: sections run in parallel
 bound() {  # bound PORT: waits (up to 20 s) until something listens on that UDP port of loopback
   local hex
   hex=$(printf ':%04X ' "$1")
@@ -25,6 +26,7 @@ bound() {  # bound PORT: waits (up to 20 s) until something listens on that UDP 
 }
 motion=(--joint A2 --pose conf1 --payload 76 --seed 3)
 
+section_lockstep() {
 "$twin" drive --config "$config" --listen "127.0.0.1:$port" "${motion[@]}" --bounds oracle --json > "$dir/drive.json" &
 client=$!
 bound "$port"
@@ -91,12 +93,16 @@ check "import: a pcapng capture's, the same recording" cmp "$dir/captured.csv" "
 check "import: a file that is not pcap is refused" test $? -ne 0
 check "import: ... in one line naming it" bash -c "test \$(wc -l < '$dir/err') -eq 1 && grep -q rob.log '$dir/err'"
 check "import: ... and nothing written" test ! -e "$dir/bad.csv"
+}
 
+section_timeout() {
 # Nobody answers: after exactly --timeout late packets the robot stops (RSI timeout).
 "$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${motion[@]}" --timeout 10 --json > "$dir/silent.json"
 check "silent client: exactly Timeout late packets" test "$(field "$dir/silent.json" late_packets)" = 10
 check "silent client: an RSI timeout" test "$(field "$dir/silent.json" ended_by)" = timeout
+}
 
+section_axiscorrmon() {
 # A correction beyond AXISCORRMON ends RSI.
 "$twin" drive --config "$config" --listen "127.0.0.1:$((port + 2))" "${motion[@]}" --bounds oracle --json \
   > "$dir/drive2.json" &
@@ -107,7 +113,9 @@ bound "$((port + 2))"
 kill "$client" 2> /dev/null
 wait "$client" 2> /dev/null
 check "AXISCORRMON: RSI stopped" test "$(field "$dir/mon.json" ended_by)" = AXISCORRMON
+}
 
+section_limiter_violation() {
 # A planner at 100 % of the limits against a monitor with 5 % jitter: a controlled stop.
 "$twin" drive --config "$config" --listen "127.0.0.1:$((port + 3))" "${motion[@]}" --bounds oracle --margin 1 --json \
   > "$dir/drive3.json" &
@@ -119,7 +127,9 @@ kill "$client" 2> /dev/null
 wait "$client" 2> /dev/null
 check "Limiter violation: a controlled stop" test "$(field "$dir/stop.json" ended_by)" = "controlled stop"
 check "Limiter violation: the reason is reported" grep -q "the limit at" "$dir/stop.json"
+}
 
+section_restart() {
 # A client that dies mid-motion: the robot holds its last correction (HOLDON), a
 # halt at speed, and stops under control. RSI restarted where it stands, the
 # client restarted with the same options plans from the robot's pose and finishes.
@@ -156,6 +166,7 @@ bound "$((port + 6))"
 wait "$client"
 check "robot in another pose: the client refuses" test $? -ne 0
 check "... in one line naming the pose" bash -c "test \$(wc -l < '$dir/offpose.err') -eq 1 && grep -q 'at RSI start, the pose conf1' '$dir/offpose.err'"
+}
 
 # A misbehaving client (python, on loopback): each reply is late in its own way,
 # so the robot stops after exactly Timeout of them and never moves.
@@ -180,8 +191,10 @@ while True:
 PY
   echo $!
 }
-for mode in wrong-ipoc junk oversized third; do
-  p=$((port + 10))
+
+section_bad_replies() {  # MODE: wrong-ipoc, junk, oversized or third
+  local mode="$1" p=$((port + 10))
+  local pid
   pid=$(responder "$mode" "$p")
   bound "$p"
   "$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --timeout 10 --json > "$dir/$mode.json"
@@ -192,10 +205,12 @@ for mode in wrong-ipoc junk oversized third; do
   # The bad replies carried A1 = +1 deg: it must never have been applied.
   check "$mode replies: the robot did not move" python3 -c "
 import json; q = json.load(open('$dir/$mode.json'))['final_position']; assert abs(q['A1']) < 1e-3, q"
-  port=$((port + 1))
-done
-check "third address: its datagrams ignored and counted" test "$(field "$dir/third.json" ignored_datagrams)" -ge 10
+  if [ "$mode" = third ]; then
+    check "third address: its datagrams ignored and counted" test "$(field "$dir/third.json" ignored_datagrams)" -ge 10
+  fi
+}
 
+section_axiscorr() {
 # A correction beyond AXISCORR: clamped, the robot stays at the limit.
 pid=$(responder ramp "$((port + 10))")
 bound "$((port + 10))"
@@ -206,6 +221,13 @@ wait "$pid" 2> /dev/null
 check "AXISCORR: no stop" test "$(field "$dir/clamp.json" stops)" = 0
 check "AXISCORR: A1 held at the clamp (0.02 deg), not at the asked 0.04" python3 -c "
 import json; q = json.load(open('$dir/clamp.json'))['final_position']; assert abs(q['A1'] - 0.02) < 1e-3, q"
+}
 
-echo "rsi loopback: $passes passed, $failures failed"
-test "$failures" -eq 0
+case "$section" in
+  wrong-ipoc | junk | oversized | third) section_bad_replies "$section" ;;
+  *)
+    declare -F "section_${section//-/_}" > /dev/null || { echo "no section \"$section\"" >&2; exit 2; }
+    "section_${section//-/_}" ;;
+esac
+echo "rsi loopback, $section: $passes passed, $failures failed"
+test "$failures" -eq 0 && test "$passes" -gt 0
