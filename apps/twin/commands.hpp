@@ -26,6 +26,7 @@ void register_plan(CLI::App& app);
 void register_plan_grid(CLI::App& app);
 void register_rsi_endpoints(CLI::App& app);  // serve, drive
 void register_import(CLI::App& app);
+void register_render(CLI::App& app);  // off-screen frames, MP4, pose stills
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
 // record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there
