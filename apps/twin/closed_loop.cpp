@@ -264,12 +264,14 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
 
   const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
+  std::vector<double> measured_first = {start[axes[0]], start[axes[0]], start[axes[0]]};
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
     plan.step(&hold);
     const JointVector correction = wire_correction(start, hold);
     controller.cycle(correction);
     commands.push_back(hold);
+    measured_first.push_back(controller.measured_position()[axes[0]]);
     out.time.push_back(controller.time());
     out.command.push_back(hold[axes[0]]);
     out.measured.push_back(controller.measured_position()[axes[0]]);
@@ -280,6 +282,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   for (int k = 0; k < spec.settle_cycles + rsi.latency_cycles && !controller.stopped(); ++k) {
     controller.cycle(correction);
     commands.push_back(hold);
+    measured_first.push_back(controller.measured_position()[axes[0]]);
   }
   const std::vector<double>& cycle_us = plan.cycle_us();
   const int finished_at = plan.finished_at();
@@ -298,6 +301,8 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   // The executed command stream against the true limits, as the monitor sees it
   // without its jitter.
   const double dt = 0.004;
+  const int stop_row = out.stops.empty() ? -1 : static_cast<int>(std::lround(out.stops[0].time / dt)) + 2;
+  out.trace.reserve(commands.size());
   for (size_t k = 3; k < commands.size(); ++k) {
     limiter::LimiterInput li;
     li.q = commands[k];
@@ -308,6 +313,14 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
       const double a = (commands[k][axis] - 2 * commands[k - 1][axis] + commands[k - 2][axis]) / (dt * dt);
       const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
                         commands[k - 3][axis]) / (dt * dt * dt);
+      if (axis == axes[0]) {
+        const double u = models::kuka_per_si(axis);
+        const limiter::AxisLimits& l = lim.axis[axis];
+        out.trace.push_back({(k - 2) * dt, models::to_kuka(axis, commands[k][axis]), v * u, a * u, j * u,
+                             models::to_kuka(axis, measured_first[k]), l.velocity * u, l.accel_pos * u,
+                             -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target[axis]),
+                             static_cast<int>(k) == stop_row});
+      }
       const double ratios[] = {std::abs(v) / lim.axis[axis].velocity, std::abs(a) / lim.axis[axis].accel_towards(a),
                                std::abs(j) / lim.axis[axis].jerk};
       for (int q = 0; q < 3; ++q)

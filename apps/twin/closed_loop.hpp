@@ -27,6 +27,15 @@ struct ClosedLoopSpec {
   int settle_cycles = 50;                // after the last command, before the final error
 };
 
+// One cycle of a closed-loop run, for plots (thesis figures 4-2, 5-2, 2-5): the
+// command of the first moving axis with its derivatives, what the twin measured,
+// and the true limits at the command. KUKA units (deg or mm, per s, s^2, s^3).
+struct TraceRow {
+  double t = 0, q = 0, v = 0, a = 0, j = 0, q_measured = 0;
+  double v_bound = 0, a_upper = 0, a_lower = 0, j_bound = 0, target = 0;
+  bool stop = false;  // the monitor stopped the motion on this cycle
+};
+
 struct ClosedLoopResult {
   bool reached = false;
   std::string planner_result;            // the planner's last Result
@@ -44,6 +53,7 @@ struct ClosedLoopResult {
   // Per cycle, for plots: time, command and measured position of the first moving axis (SI).
   std::vector<double> time, command, measured;
   models::JointVector final_position{};  // measured at the end (SI)
+  std::vector<TraceRow> trace;           // every cycle from the fourth command on
 };
 
 // p50, p99 and max of a sample (timings, ratios); zeros for none.

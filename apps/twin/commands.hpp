@@ -27,6 +27,7 @@ void register_plan_grid(CLI::App& app);
 void register_rsi_endpoints(CLI::App& app);  // serve, drive
 void register_import(CLI::App& app);
 void register_render(CLI::App& app);  // off-screen frames, MP4, pose stills
+void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
 // record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there
@@ -106,5 +107,10 @@ struct ClosedLoopSpec;
 // spec.model_dir has none (the envelope for safe-brake, the conservative
 // next-sample model for the thesis planners).
 void ensure_models(const ClosedLoopSpec& spec);
+struct ClosedLoopResult;
+// `twin plan --trace`: every cycle of a run as CSV (plots/ draws it), written atomically.
+void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);
+// The summary `twin plan --json` prints.
+nlohmann::json closed_loop_json(const ClosedLoopResult& r);
 
 }  // namespace twin::app

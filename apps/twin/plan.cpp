@@ -80,15 +80,32 @@ void ensure_models(const ClosedLoopSpec& spec) {
   }
 }
 
+void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  std::string text = "# twin-trace 1\n# axis: " + std::string(models::axis_name(motion.joints[0])) +
+                     "\n# pose: " + motion.pose + "\n# payload_kg: " + std::to_string(motion.payload_kg) +
+                     "\n# seed: " + std::to_string(motion.seed) + "\n# reached: " + (r.reached ? "1" : "0") +
+                     "\n# units: KUKA (deg or mm, per s, s^2, s^3); bounds: the true limits at the command\n"
+                     "t,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop\n";
+  char row[320];
+  for (const TraceRow& x : r.trace) {
+    std::snprintf(row, sizeof row, "%.3f,%.6f,%.5f,%.4f,%.3f,%.6f,%.5f,%.4f,%.4f,%.3f,%.6f,%d\n", x.t, x.q, x.v, x.a,
+                  x.j, x.q_measured, x.v_bound, x.a_upper, x.a_lower, x.j_bound, x.target, x.stop ? 1 : 0);
+    text += row;
+  }
+  limiter::write_file_atomically(path, text);
+}
+
 void register_plan(CLI::App& app) {
   auto* cmd = app.add_subcommand("plan", "run a motion in closed loop: a planner streaming into the twin over RSI mode");
   auto* motion = new MotionOptions;
   auto* spec = new ClosedLoopSpec;
   auto* json = new bool(false);
+  auto* trace = new std::string;
   add_motion_options(cmd, motion);
   add_closed_loop_options(cmd, spec);
+  cmd->add_option("--trace", *trace, "write every cycle (command, its derivatives, the true limits) to this CSV");
   cmd->add_flag("--json", *json, "print one JSON summary line last");
-  cmd->callback([motion, spec, json] {
+  cmd->callback([motion, spec, json, trace] {
     guarded("plan", [&] {
       finish_motion_options(motion);
       spec->motion = motion->spec;
@@ -96,6 +113,7 @@ void register_plan(CLI::App& app) {
       sim::validate(models::load_default_robot(), spec->motion);
       ensure_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);
+      if (!trace->empty()) write_trace(*trace, r, spec->motion);
       const nlohmann::json j = closed_loop_json(r);
       if (*json) {
         std::cout << j.dump() << std::endl;
