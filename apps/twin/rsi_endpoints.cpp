@@ -17,6 +17,7 @@
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
+#include "rsi_endpoints.hpp"
 #include "sensor_client.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/rsi/config.hpp"
@@ -67,21 +68,10 @@ class MessageLog {
   std::FILE* file_;
 };
 
-struct ServeOptions {
-  std::string config, sensor, bind = "127.0.0.1:0", log;
-  MotionOptions motion;
-  bool lockstep = false;
-  bool relative = false;          // RSI_ON #RELATIVE: corrections add up
-  int timeout = 100;              // late packets in a row before the RSI timeout (ETHERNET object)
-  double corr_limit_deg = 400;    // AXISCORR: each correction clamped to +-this (E1: mm)
-  double max_correction_deg = 400;  // AXISCORRMON: beyond this RSI stops
-  int max_cycles = 100000;
-  double jitter = 0.005;
-  int rt_priority = 0;
-  bool json = false;
-};
 
-void serve(const ServeOptions& o) {
+}  // namespace
+
+nlohmann::json run_serve(const ServeOptions& o) {
   const rsi::RsiConfig config = rsi::read_config_or_example(o.config);
   const rsi::Layout layout(config);
   const rsi::Endpoint sensor = rsi::Endpoint::parse(o.sensor, "--sensor");
@@ -211,23 +201,11 @@ void serve(const ServeOptions& o) {
                                   {"stop_reasons", stops},     {"ended_by", ended_by},
                                   {"final_position", kuka_pose(controller.measured_position())},
                                   {"sensor", sensor.str()},    {"lockstep", o.lockstep}};
-  if (o.json) std::cout << summary.dump() << std::endl;
-  else
-    std::printf("serve: %d cycles, %d late packets, %d ignored datagrams, ended by %s%s%s\n", cycles, late, ignored,
-                ended_by.c_str(), stops.empty() ? "" : ": ", stops.empty() ? "" : stops[0].c_str());
+  return summary;
 }
 
-struct DriveOptions {
-  std::string config, listen, log;
-  MotionOptions motion;
-  ClosedLoopSpec spec;
-  bool relative = false;
-  int settle_cycles = 50;
-  double silence_s = 5;
-  int quit_after = 0;  // > 0: stop answering after this many cycles, without Stop (a crash)
-  int rt_priority = 0;
-  bool json = false;
-};
+
+namespace {
 
 // The moving axes as the robot reports them at RSI start, when they are not where
 // --start says (further than the final-error target): the motion then starts from
@@ -255,13 +233,16 @@ std::optional<std::vector<double>> adopted_start(const ClosedLoopSpec& spec, con
   return start_kuka;
 }
 
-void drive(DriveOptions* o) {
+}  // namespace
+
+nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::Endpoint&)>& listening) {
   finish_motion_options(&o->motion);
   o->spec.motion = o->motion.spec;
   validate(o->spec);
   if (o->quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
   const rsi::RsiConfig config = rsi::read_config_or_example(o->config);
   rsi::UdpSocket socket(rsi::Endpoint::parse(o->listen, "--listen"));
+  if (listening) listening(socket.local());
   ensure_models(o->spec);
   const models::RobotDescription robot = models::load_default_robot();
   auto plan = std::make_unique<StreamingPlanner>(robot, o->spec);
@@ -361,14 +342,8 @@ void drive(DriveOptions* o) {
       {"cycle_jitter_us_p99", j.p99},
       {"cycle_jitter_us_max", j.max},
       {"ended_by", ended_by}};
-  if (o->json) std::cout << summary.dump() << std::endl;
-  else
-    std::printf("drive: %s, %d cycles, %d late packets (robot's count), answer p99 %.1f us, arrival jitter p99 %.1f us; "
-                "%s\n",
-                reached ? "reached" : "NOT reached", cycles, robot_late, c.p99, j.p99, ended_by.c_str());
+  return summary;
 }
-
-}  // namespace
 
 void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2);
 
@@ -396,7 +371,16 @@ void register_rsi_endpoints(CLI::App& app) {
     cmd->callback([o] {
       guarded("serve", [&] {
         finish_motion_options(&o->motion);
-        serve(*o);
+        const nlohmann::json summary = run_serve(*o);
+        if (o->json) {
+          std::cout << summary.dump() << std::endl;
+          return;
+        }
+        std::printf("serve: %d cycles, %d late packets, %d ignored datagrams, ended by %s%s%s\n",
+                    summary["cycles"].get<int>(), summary["late_packets"].get<int>(),
+                    summary["ignored_datagrams"].get<int>(), summary["ended_by"].get<std::string>().c_str(),
+                    summary["stops"].get<int>() ? ": " : "",
+                    summary["stops"].get<int>() ? summary["stop_reasons"][0].get<std::string>().c_str() : "");
       });
     });
   }
@@ -414,7 +398,20 @@ void register_rsi_endpoints(CLI::App& app) {
     cmd->add_option("--quit-after", o->quit_after, "stop answering after this many cycles, sending no Stop (a crash)");
     cmd->add_option("--log", o->log, "log every exchanged message to this file");
     cmd->add_flag("--json", o->json, "print one JSON summary line last");
-    cmd->callback([o] { guarded("drive", [&] { drive(o); }); });
+    cmd->callback([o] {
+      guarded("drive", [&] {
+        const nlohmann::json summary = run_drive(o);
+        if (o->json) {
+          std::cout << summary.dump() << std::endl;
+          return;
+        }
+        std::printf("drive: %s, %d cycles, %d late packets (robot's count), answer p99 %.1f us, arrival jitter p99 "
+                    "%.1f us; %s\n",
+                    summary["reached"].get<bool>() ? "reached" : "NOT reached", summary["cycles"].get<int>(),
+                    summary["late_packets"].get<int>(), summary["cycle_us_p99"].get<double>(),
+                    summary["cycle_jitter_us_p99"].get<double>(), summary["ended_by"].get<std::string>().c_str());
+      });
+    });
   }
 }
 
