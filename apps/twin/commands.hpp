@@ -27,7 +27,39 @@ void register_plan_grid(CLI::App& app);
 void register_rsi_endpoints(CLI::App& app);  // serve, drive
 void register_import(CLI::App& app);
 void register_render(CLI::App& app);  // off-screen frames, MP4, pose stills
+
+// What `twin render` draws (render.cpp); the demo asks for the same.
+struct RenderRequest {
+  std::string recording;
+  int every = 0;  // 0: 25 frames per second of the recording's time
+  std::string camera = "thesis";
+  int width = 640, height = 480;
+  bool path = false;
+  std::string out;
+  std::string mp4;
+  bool poses = false;
+  double payload_kg = 76;
+  bool no_label = false;
+  bool json = false;
+};
+// A recording's motion as PNG frames (out) and/or an MP4; returns the summary.
+nlohmann::json render_recording(const RenderRequest& request);
+// A still of every thesis pose into out, with index.json; returns the summary.
+nlohmann::json render_poses(const RenderRequest& request);
 void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
+
+// `twin plot` (plot.cpp): a thesis-style figure from a CSV, drawn by gnuplot.
+struct PlotRequest {
+  std::string kind, in, out, title, size, unit;  // kind: prediction, peaks, trace, stops, front
+  bool squared = false, json = false;
+};
+nlohmann::json draw_plot(const PlotRequest& request);  // the PNG's summary; throws naming the input
+// `twin peaks`: peak |v|, |a|, |j| per recording of an axis, as CSV.
+struct PeaksRequest {
+  std::string data, joint = "A1", out;
+  bool json = false;
+};
+nlohmann::json write_peaks(const PeaksRequest& request);
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
 // record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there
