@@ -272,6 +272,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     controller.cycle(correction);
     commands.push_back(hold);
     measured_first.push_back(controller.measured_position()[axes[0]]);
+    out.positions.push_back(controller.measured_position());
     out.time.push_back(controller.time());
     out.command.push_back(hold[axes[0]]);
     out.measured.push_back(controller.measured_position()[axes[0]]);
@@ -283,6 +284,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     controller.cycle(correction);
     commands.push_back(hold);
     measured_first.push_back(controller.measured_position()[axes[0]]);
+    out.positions.push_back(controller.measured_position());
   }
   const std::vector<double>& cycle_us = plan.cycle_us();
   const int finished_at = plan.finished_at();

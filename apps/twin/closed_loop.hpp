@@ -54,6 +54,7 @@ struct ClosedLoopResult {
   std::vector<double> time, command, measured;
   models::JointVector final_position{};  // measured at the end (SI)
   std::vector<TraceRow> trace;           // every cycle from the fourth command on
+  std::vector<models::JointVector> positions;  // measured, every cycle (SI): the run as a recording
 };
 
 // p50, p99 and max of a sample (timings, ratios); zeros for none.

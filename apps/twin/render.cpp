@@ -21,19 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct RenderCliOptions {
-  std::string recording;
-  int every = 0;  // 0: 25 frames per second of the recording's time
-  std::string camera = "thesis";
-  int width = 640, height = 480;
-  bool path = false;
-  std::string out;
-  std::string mp4;
-  bool poses = false;
-  double payload_kg = 76;
-  bool no_label = false;
-  bool json = false;
-};
 
 // Wall time of each render call, for the summary.
 class FrameTimer {
@@ -60,7 +47,7 @@ void make_folder(const std::string& dir) {
                                                              (ec ? " (" + ec.message() + ")" : " (a file is in the way)"));
 }
 
-renders::RenderOptions render_options(const RenderCliOptions& o) {
+renders::RenderOptions render_options(const RenderRequest& o) {
   renders::RenderOptions r;
   r.width = o.width;
   r.height = o.height;
@@ -74,7 +61,9 @@ models::JointVector si_of(const models::JointVector& kuka) {
   return q;
 }
 
-nlohmann::json render_recording(const RenderCliOptions& o) {
+}  // namespace
+
+nlohmann::json render_recording(const RenderRequest& o) {
   if (o.out.empty() && o.mp4.empty()) throw std::invalid_argument("--out/--mp4: --recording needs a frames folder or an MP4 file");
   if (o.every < 0) throw std::invalid_argument("--every: expected >= 1, got " + std::to_string(o.every));
   if (!o.mp4.empty() && (o.width % 2 || o.height % 2))
@@ -157,7 +146,7 @@ nlohmann::json render_recording(const RenderCliOptions& o) {
           {"render_ms_p95", timer.percentile(0.95)}};
 }
 
-nlohmann::json render_poses(const RenderCliOptions& o) {
+nlohmann::json render_poses(const RenderRequest& o) {
   if (o.out.empty()) throw std::invalid_argument("--out: --poses needs a folder for the stills");
   if (!o.mp4.empty()) throw std::invalid_argument("--mp4: only with --recording");
   const renders::RenderOptions options = render_options(o);
@@ -236,11 +225,13 @@ nlohmann::json render_poses(const RenderCliOptions& o) {
           {"render_ms_p95", timer.percentile(0.95)}};
 }
 
+namespace {
+
 }  // namespace
 
 void register_render(CLI::App& app) {
   auto* cmd = app.add_subcommand("render", "off-screen pictures: a recording as PNG frames or MP4, or the thesis's poses");
-  auto* o = new RenderCliOptions;  // lives as long as the app
+  auto* o = new RenderRequest;  // lives as long as the app
   cmd->add_option("--recording", o->recording, "a recorded or planned motion (CSV of twin record)");
   cmd->add_option("--every", o->every,
                   "render every Nth sample (default: 25 frames per second of motion, every 10th 4 ms sample)");
