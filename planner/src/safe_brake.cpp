@@ -19,6 +19,9 @@ PathState advance(const PathState& x, double jerk, double t) {
   return {x.s + x.v * t + x.a * t * t / 2 + jerk * t * t * t / 6, x.v + x.a * t + jerk * t * t / 2, x.a + jerk * t};
 }
 
+// Within this share of the velocity limit the motion cruises (see step()).
+constexpr double kCruiseBand = 1e-3;
+
 // The largest velocity within a cycle: at its end, or where a crosses 0 inside it.
 double peak_velocity(const PathState& x, double jerk, double t) {
   const PathState end = advance(x, jerk, t);
@@ -289,6 +292,11 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
       (viable(s_, v_, a_, mid) ? lo : hi) = mid;
     }
     jerk = lo;
+    // At the velocity limit the largest viable jerk alternates in sign from cycle
+    // to cycle (a chatter of +-half the jerk limit for nothing): there, level the
+    // acceleration out instead and cruise. Braking, when it binds, asks for less.
+    const PathState next = advance({s_, v_, a_}, jerk, cycle_);
+    if (next.v >= (1 - kCruiseBand) * at(next.s).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
   }
   out->iterations = iterations;
   // Held back by the limits ahead (the full jerk was not viable): once braking
