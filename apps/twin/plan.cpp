@@ -69,10 +69,24 @@ void ensure_models(const ClosedLoopSpec& spec) {
   const bool envelope = spec.planner == "safe-brake";
   LearningOptions learning;
   learning.model = spec.model_dir;
-  for (int axis : spec.motion.joints) {
-    const bool have = envelope ? fs::exists(limiter::envelope_path(spec.model_dir, axis))
-                               : fs::exists(limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis));
-    if (have) continue;
+  for (int axis = 0; axis < models::kAxes; ++axis) {
+    const bool moving = std::find(spec.motion.joints.begin(), spec.motion.joints.end(), axis) != spec.motion.joints.end();
+    const std::string path = envelope ? limiter::envelope_path(spec.model_dir, axis)
+                                      : limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis);
+    if (!fs::exists(path)) {
+      if (!moving) continue;
+    } else if (!envelope) {
+      continue;
+    } else {
+      // The envelope set is read whole: a file of an older format, of any axis, is
+      // trained again.
+      try {
+        limiter::EnvelopeModel::load(path, axis);
+        continue;
+      } catch (const std::runtime_error& e) {
+        std::fprintf(stderr, "twin: %s; training it again\n", e.what());
+      }
+    }
     learning.joints = models::axis_name(axis);
     const limiter::Dataset d = limiter::build_dataset(learning.data_dirs(), axis, learning.dataset_options());
     if (envelope) learning.save_envelope(d);

@@ -1,5 +1,6 @@
 #include "twin/limiter/envelope.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -12,7 +13,8 @@ namespace twin::limiter {
 namespace {
 
 using nlohmann::json;
-constexpr const char* kFormat = "twin-envelope-model 1";
+// 2: the jerk peak is the level the jerk phases dwell at (jerk_level), no longer the largest sample.
+constexpr const char* kFormat = "twin-envelope-model 2";
 
 // a and j are fitted as 1 / peak (see the header).
 bool inverse(int target) { return target != kPeakVelocity; }
@@ -29,6 +31,17 @@ bool dwells(const std::vector<double>& values, double peak, int target) {
     if (run >= needed) return true;
   }
   return false;
+}
+
+// The Limiter caps the commanded jerk; a recording holds the measured motion, whose
+// jerk rings around the commanded level as the servo follows (A4 at 76 kg: 5003
+// deg/s^3 at most for a limit of 4584). The level the jerk phases dwell at is the
+// limit: the median of the samples above half the largest.
+double jerk_level(std::vector<double> values, double largest) {
+  values.erase(std::remove_if(values.begin(), values.end(), [&](double v) { return v < 0.5 * largest; }), values.end());
+  if (values.empty()) return largest;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
 }
 
 }  // namespace
@@ -76,6 +89,7 @@ EnvelopeData envelope_data(const Dataset& d) {
       for (double value : series[t]) peak[t] = std::max(peak[t], value);
       plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
     }
+    peak[kPeakJerk] = jerk_level(series[kPeakJerk], peak[kPeakJerk]);
     EnvelopeFeatures x;
     make_envelope_features(m.context, &x);
     e.x.push_back(x);
