@@ -1,4 +1,4 @@
-// twin record, twin record-grid, twin demo.
+// twin record, twin record-grid.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -258,29 +258,6 @@ void register_record_grid(CLI::App& app) {
       else
         std::printf("record-grid: %zu experiments in %s (%zu recorded, %zu already there), %.1f s\n", g.experiments,
                     o->out.c_str(), g.recorded, g.experiments - g.recorded, g.wall_s);
-    });
-  });
-}
-
-void register_demo(CLI::App& app) {
-  auto* cmd = app.add_subcommand("demo", "the main job on the embedded default: record A1, transp, 76 kg");
-  auto* out = new std::string("out/demo/A1_transp_076kg.csv");
-  auto* json = new bool(false);
-  cmd->add_option("--out", *out, "recording file")->capture_default_str();
-  cmd->add_flag("--json", *json, "print one JSON summary line last");
-  cmd->callback([out, json] {
-    guarded("demo", [&] {
-      sim::ExperimentSpec spec;
-      spec.joints = {0};
-      spec.pose = "transp";
-      spec.payload_kg = 76;
-      const auto summary = record_one(models::load_default_robot(), spec, *out);
-      if (*json) {
-        std::cout << summary.dump() << std::endl;
-      } else {
-        print_human(summary);
-        std::printf("demo: the recording is at %s\n", fs::absolute(*out).string().c_str());
-      }
     });
   });
 }

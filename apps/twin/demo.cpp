@@ -1,0 +1,320 @@
+// twin demo: the main job on the embedded default, end to end, into a report
+// folder that opens from disk: the learned Limiter (recorded and trained on first
+// use), the default motion planned in closed loop against the twin through the
+// RSI endpoints in lock-step, the same run in process (traced), playbacks at the
+// limits with their controlled stops, renders, an MP4, plots and a summary.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <iostream>
+#include <thread>
+
+#include "closed_loop.hpp"
+#include "commands.hpp"
+#include "rsi_endpoints.hpp"
+#include "twin/limiter/recording.hpp"
+#include "twin/models/robot.hpp"
+
+namespace twin::app {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct DemoOptions {
+  std::string out = "out/demo";
+  std::string model_dir = "data/models";
+  int playbacks = 8;
+  bool json = false;
+};
+
+// "demo [k/n] what ... 1.2 s" on stderr, so that stdout stays the summary.
+class Steps {
+ public:
+  explicit Steps(int total) : total_(total) {}
+  template <class F>
+  auto run(const char* what, F&& f) {
+    std::fprintf(stderr, "demo [%d/%d] %s ...\n", ++done_, total_, what);
+    const auto t0 = Clock::now();
+    struct Report {
+      Clock::time_point t0;
+      ~Report() { std::fprintf(stderr, "           %.1f s\n", std::chrono::duration<double>(Clock::now() - t0).count()); }
+    } report{t0};
+    return f();
+  }
+
+ private:
+  int total_, done_ = 0;
+};
+
+// The run's measured positions as a recording, as `twin record` writes one.
+void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  limiter::Recording rec;
+  rec.meta.joints = models::axis_name(motion.joints[0]);
+  rec.meta.pose = motion.pose;
+  rec.meta.payload_kg = motion.payload_kg;
+  rec.meta.seed = motion.seed;
+  rec.meta.limiter = "closed loop (safe-brake)";
+  for (size_t k = 0; k < r.positions.size(); ++k) {
+    models::JointVector q;
+    for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, r.positions[k][i]);
+    rec.time_s.push_back(k * rec.meta.dt_s);
+    rec.position_kuka.push_back(q);
+  }
+  rec.meta.start_kuka = rec.position_kuka.front();
+  rec.meta.target_kuka = rec.position_kuka.back();
+  limiter::write_recording(path, rec);
+}
+
+// twin serve and twin drive in one process, on loopback, in lock-step.
+std::pair<nlohmann::json, nlohmann::json> run_over_rsi(const ClosedLoopSpec& spec, const MotionOptions& motion,
+                                                       const std::string& log) {
+  DriveOptions drive;
+  drive.listen = "127.0.0.1:0";
+  drive.motion = motion;
+  drive.spec = spec;
+  std::promise<rsi::Endpoint> listening;
+  nlohmann::json client;
+  std::exception_ptr client_error;
+  std::thread sensor([&] {
+    bool bound = false;
+    try {
+      client = run_drive(&drive, [&](const rsi::Endpoint& at) {
+        bound = true;
+        listening.set_value(at);
+      });
+    } catch (...) {
+      client_error = std::current_exception();
+      if (!bound) listening.set_exception(client_error);
+    }
+  });
+  nlohmann::json robot;
+  try {
+    ServeOptions serve;
+    serve.sensor = listening.get_future().get().str();
+    serve.motion = motion;
+    serve.lockstep = true;
+    serve.log = log;
+    robot = run_serve(serve);
+  } catch (...) {
+    sensor.join();
+    throw;
+  }
+  sensor.join();
+  if (client_error) std::rethrow_exception(client_error);
+  return {robot, client};
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+  return out;
+}
+
+void write_index(const fs::path& dir, const nlohmann::json& summary, const std::vector<std::string>& stills,
+                 const std::vector<std::pair<std::string, std::string>>& plots) {
+  std::string h =
+      "<!doctype html><html><head><meta charset=\"utf-8\"><title>KR 210 twin demo</title><style>"
+      "body{font-family:sans-serif;margin:2em;max-width:1300px}table{border-collapse:collapse}"
+      "td,th{border:1px solid #999;padding:4px 10px;text-align:left}img,video{max-width:100%}"
+      ".grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(300px,1fr));gap:8px}"
+      "</style></head><body><h1>KR 210 R2700 extra on its track: the demo</h1>\n";
+  const nlohmann::json& m = summary["motion"];
+  h += "<p>" + html_escape(m["axis"].get<std::string>() + ", pose " + m["pose"].get<std::string>() + ", " +
+                           std::to_string(m["payload_kg"].get<int>()) + " kg") +
+       ": safe-brake on the learned envelope, streamed over RSI (lock-step, loopback) into the emulated KR C4 "
+       "under the reference Limiter.</p>\n<table><tr><th>what</th><th>value</th></tr>\n";
+  const nlohmann::json& rsi = summary["rsi"];
+  const auto row = [&](const std::string& what, const std::string& value) {
+    h += "<tr><td>" + html_escape(what) + "</td><td>" + html_escape(value) + "</td></tr>\n";
+  };
+  char buf[160];
+  row("reached", rsi["reached"].get<bool>() ? "yes" : "no");
+  row("controlled stops", std::to_string(summary["robot"]["stops"].get<int>()));
+  std::snprintf(buf, sizeof buf, "%.4f", rsi["time_ratio"].get<double>());
+  row("time to target / the controller's own 100 % PTP", buf);
+  std::snprintf(buf, sizeof buf, "%.2e deg", rsi["final_error"].get<double>());
+  row("final error", buf);
+  std::snprintf(buf, sizeof buf, "p50 %.1f us, p99 %.1f us, max %.1f us", rsi["cycle_us_p50"].get<double>(),
+                rsi["cycle_us_p99"].get<double>(), rsi["cycle_us_max"].get<double>());
+  row("per-cycle compute (receive, parse, plan, write)", buf);
+  row("late packets", std::to_string(summary["robot"]["late_packets"].get<int>()));
+  row("final state over RSI = in process, to the last digit", summary["identical_in_process"].get<bool>() ? "yes" : "no");
+  std::snprintf(buf, sizeof buf, "%d of %d stopped", summary["playbacks"]["stopped"].get<int>(),
+                summary["playbacks"]["runs"].get<int>());
+  row("playbacks planned at 98.5 % of the true limits, monitor jitter 0.5 %", buf);
+  h += "</table>\n<h2>The motion</h2><video src=\"motion.mp4\" controls loop muted></video>\n<div class=\"grid\">";
+  for (const char* camera : {"thesis", "side", "top"})
+    h += std::string("<figure><img src=\"stills/") + camera + ".png\"><figcaption>" + camera + "</figcaption></figure>";
+  h += "</div>\n<h2>Plots</h2>\n";
+  for (const auto& [file, caption] : plots)
+    h += "<figure><img src=\"" + file + "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>\n";
+  h += "<h2>The thesis's poses</h2><div class=\"grid\">";
+  for (const std::string& s : stills) h += "<figure><img src=\"poses/" + s + "\"><figcaption>" + s + "</figcaption></figure>";
+  h += "</div>\n<h2>Files</h2><ul><li><a href=\"summary.json\">summary.json</a></li><li><a href=\"trace.csv\">trace.csv</a>"
+       "</li><li><a href=\"motion.csv\">motion.csv</a> (the run as a recording)</li><li><a href=\"rsi/robot.log\">rsi/robot.log"
+       "</a> (every datagram)</li><li><a href=\"model/kr210.xml\">model/kr210.xml</a> (MJCF)</li></ul></body></html>\n";
+  limiter::write_file_atomically((dir / "index.html").string(), h);
+}
+
+nlohmann::json demo(const DemoOptions& o) {
+  if (o.playbacks < 1 || o.playbacks > 64) throw std::invalid_argument("--playbacks: expected 1..64");
+  const fs::path dir = o.out;
+  fs::create_directories(dir / "rsi");
+  const models::RobotDescription robot = models::load_default_robot();
+  MotionOptions motion;
+  motion.joints = "A1";
+  motion.spec.pose = "transp";
+  motion.spec.payload_kg = 76;
+  finish_motion_options(&motion);
+  ClosedLoopSpec spec;
+  spec.motion = motion.spec;
+  spec.model_dir = o.model_dir;
+  Steps steps(7);
+
+  steps.run("the model (MJCF, 76 kg barbell)", [&] {
+    fs::create_directories(dir / "model");
+    limiter::write_file_atomically((dir / "model" / "kr210.xml").string(),
+                                   models::make_mjcf(robot, models::barbell_payload(spec.motion.payload_kg)));
+    return 0;
+  });
+  steps.run("the learned Limiter (the A1 grid recorded and its envelope trained on first use)",
+            [&] { return ensure_models(spec), 0; });
+  const auto [robot_summary, rsi_summary] = steps.run("closed loop over RSI: twin serve + twin drive, lock-step",
+                                                      [&] { return run_over_rsi(spec, motion, (dir / "rsi" / "robot.log").string()); });
+  nlohmann::json playbacks = {{"runs", o.playbacks}, {"stopped", 0}, {"stop_times_s", nlohmann::json::array()}};
+  const ClosedLoopResult run = steps.run("the same in process, traced; playbacks at the limits", [&] {
+    const ClosedLoopResult r = run_closed_loop(robot, spec);
+    write_trace((dir / "trace.csv").string(), r, spec.motion);
+    write_run_recording((dir / "motion.csv").string(), r, spec.motion);
+    // Thesis figure 2-5: one input at the limits, played back with the monitor's
+    // jitter seeded differently, stops sometimes and at different places.
+    fs::create_directories(dir / "playbacks");
+    for (int k = 1; k <= o.playbacks; ++k) {
+      ClosedLoopSpec p = spec;
+      p.bounds = "oracle";
+      p.margin = 0.985;  // at the monitor's jitter (0.5 %): some stop, at different places
+      p.motion.seed = k;
+      const ClosedLoopResult pr = run_closed_loop(robot, p);
+      char name[32];
+      std::snprintf(name, sizeof name, "playback_%02d.csv", k);
+      write_trace((dir / "playbacks" / name).string(), pr, p.motion);
+      if (!pr.stops.empty()) {
+        playbacks["stopped"] = playbacks["stopped"].get<int>() + 1;
+        playbacks["stop_times_s"].push_back(pr.stops[0].time);
+      }
+    }
+    return r;
+  });
+  std::vector<std::string> stills;
+  steps.run("renders: the motion as MP4, stills from three cameras, the thesis's poses", [&] {
+    RenderRequest video;
+    video.recording = (dir / "motion.csv").string();
+    video.mp4 = (dir / "motion.mp4").string();
+    video.path = true;
+    render_recording(video);
+    // One still per camera, at the middle of the motion, with the flange's path.
+    limiter::Recording rec = limiter::read_recording(video.recording);
+    const size_t middle = rec.time_s.size() / 2;
+    limiter::Recording half = rec;
+    half.time_s.resize(middle + 1);
+    half.position_kuka.resize(middle + 1);
+    const std::string half_path = (dir / "stills" / "first_half.csv").string();
+    fs::create_directories(dir / "stills");
+    limiter::write_recording(half_path, half);
+    for (const char* camera : {"thesis", "side", "top"}) {
+      RenderRequest still;
+      still.recording = half_path;
+      still.camera = camera;
+      still.path = true;
+      still.every = static_cast<int>(middle);
+      still.out = (dir / "stills" / camera).string();
+      render_recording(still);
+      fs::rename(dir / "stills" / camera / "frame_00001.png", dir / "stills" / (std::string(camera) + ".png"));
+      fs::remove_all(dir / "stills" / camera);
+    }
+    fs::remove(half_path);
+    RenderRequest poses;
+    poses.poses = true;
+    poses.width = 480;
+    poses.height = 360;
+    poses.out = (dir / "poses").string();
+    render_poses(poses);
+    for (const auto& e : fs::directory_iterator(dir / "poses"))
+      if (e.path().extension() == ".png") stills.push_back(e.path().filename().string());
+    std::sort(stills.begin(), stills.end());
+    return 0;
+  });
+  std::vector<std::pair<std::string, std::string>> plots;
+  steps.run("plots (gnuplot)", [&] {
+    fs::create_directories(dir / "plots");
+    const auto draw = [&](const std::string& kind, const std::string& in, const std::string& file,
+                          const std::string& caption) {
+      PlotRequest p;
+      p.kind = kind;
+      p.in = in;
+      p.out = (dir / "plots" / file).string();
+      draw_plot(p);
+      plots.push_back({"plots/" + file, caption});
+    };
+    draw("trace", (dir / "trace.csv").string(), "trace.png",
+         "The run against the true limits (thesis figures 4-2, 5-2): position, v, a, j of the command, tracking error");
+    draw("stops", (dir / "playbacks").string(), "playbacks.png",
+         "Playbacks at 98.5 % of the true limits against the monitor's 0.5 % jitter: which stopped, and where (thesis figure 2-5)");
+    LearningOptions learning;
+    learning.joints = "A1";
+    PeaksRequest peaks;
+    peaks.data = learning.data_dirs().front();
+    peaks.joint = "A1";
+    peaks.out = (dir / "plots" / "peaks_A1.csv").string();
+    write_peaks(peaks);
+    draw("peaks", peaks.out, "peaks_A1.png", "A1: peak acceleration and jerk against payload per pose (thesis figures 2-20, 2-21)");
+    return 0;
+  });
+  nlohmann::json summary = {
+      {"motion", {{"axis", "A1"}, {"pose", spec.motion.pose}, {"payload_kg", spec.motion.payload_kg}}},
+      {"rsi", rsi_summary},
+      {"robot", robot_summary},
+      {"in_process", closed_loop_json(run)},
+      {"identical_in_process", robot_summary["final_position"] == closed_loop_json(run)["final_position"]},
+      {"playbacks", playbacks},
+      {"report", fs::absolute(dir / "index.html").lexically_normal().string()}};
+  steps.run("the report (index.html)", [&] {
+    limiter::write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
+    write_index(dir, summary, stills, plots);
+    return 0;
+  });
+  return summary;
+}
+
+}  // namespace
+
+void register_demo(CLI::App& app) {
+  auto* cmd = app.add_subcommand("demo", "the main job on the embedded default: learn, plan over RSI, render, plot, report");
+  auto* o = new DemoOptions;
+  cmd->add_option("--out", o->out, "the report folder")->capture_default_str();
+  cmd->add_option("--model", o->model_dir, "learned models (trained here on first use)")->capture_default_str();
+  cmd->add_option("--playbacks", o->playbacks, "playbacks at the limits (thesis figure 2-5)")->capture_default_str();
+  cmd->add_flag("--json", o->json, "print one JSON summary line last");
+  cmd->callback([o] {
+    guarded("demo", [&] {
+      const auto t0 = Clock::now();
+      nlohmann::json summary = demo(*o);
+      summary["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (o->json) {
+        std::cout << summary.dump() << std::endl;
+        return;
+      }
+      const nlohmann::json& r = summary["rsi"];
+      std::printf("demo: %s, %d controlled stops, time ratio %.4f, final error %.1e deg, cycle p99 %.1f us (%.0f s)\n",
+                  r["reached"].get<bool>() ? "reached" : "NOT reached", summary["robot"]["stops"].get<int>(),
+                  r["time_ratio"].get<double>(), r["final_error"].get<double>(), r["cycle_us_p99"].get<double>(),
+                  summary["wall_s"].get<double>());
+      std::printf("%s\n", summary["report"].get<std::string>().c_str());
+    });
+  });
+}
+
+}  // namespace twin::app
