@@ -147,6 +147,42 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeReachesEveryHeldOutMotion) {
   std::printf("[ measured ] safe-brake on the learned envelope: %d held-out runs, worst time ratio %.4f\n", runs, worst);
 }
 
+// Motions off the grid: started mid-range (a client restarted mid-motion plans
+// from where the robot stands), where the envelope extrapolates in the geometry.
+// The first is the one that used to end in a controlled stop (A2 acceleration
+// 1.022x the limit).
+TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeStaysUnderTheLimitsOffTheGrid) {
+  struct Motion {
+    int axis;
+    const char* pose;
+    double payload, start, target;
+  };
+  for (const Motion& m : {Motion{1, "conf1", 76, -44.817598, -20}, Motion{1, "conf2", 76, -68.9803, -89.6725},
+                          Motion{1, "conf2", 76, -64.5111, -79.9607}, Motion{1, "transp", 6, -100, -60},
+                          Motion{0, "conf1", 76, 40, -90}, Motion{0, "transp", 6, -20, 150}})
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      app::ClosedLoopSpec spec;
+      spec.motion.joints = {m.axis};
+      spec.motion.pose = m.pose;
+      spec.motion.payload_kg = m.payload;
+      spec.motion.start_kuka = {m.start};
+      spec.motion.target_kuka = {m.target};
+      spec.motion.seed = seed;
+      spec.bounds = "real";
+      spec.model_dir = models_dir();
+      const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
+      SCOPED_TRACE(std::string(models::axis_name(m.axis)) + " " + m.pose + " " + std::to_string(m.payload) + " kg " +
+                   std::to_string(m.start) + " -> " + std::to_string(m.target) + " seed " + std::to_string(seed));
+      EXPECT_TRUE(r.reached) << r.planner_result;
+      EXPECT_TRUE(r.stops.empty()) << (r.stops.empty() ? "" : r.stops[0].describe());
+      EXPECT_LT(r.max_limit_ratio, 1.0);
+      std::printf("[ measured ] off the grid: %s %s %3.0f kg %g -> %g seed %d: time ratio %.4f, largest share of a "
+                  "limit %.4f\n",
+                  models::axis_name(m.axis), m.pose, m.payload, m.start, m.target, static_cast<int>(seed), r.time_ratio,
+                  r.max_limit_ratio);
+    }
+}
+
 TEST_F(LearnedLimiter, ChosenByName) {
   const models::Payload p = models::barbell_payload(76);
   sim::Twin twin(robot(), p);

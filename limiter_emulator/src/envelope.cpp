@@ -13,11 +13,39 @@ namespace twin::limiter {
 namespace {
 
 using nlohmann::json;
-// 2: the jerk peak is the level the jerk phases dwell at (jerk_level), no longer the largest sample.
-constexpr const char* kFormat = "twin-envelope-model 2";
+// 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
+// conservative factor graded by the distance to the nearest recorded pose.
+constexpr const char* kFormat = "twin-envelope-model 3";
 
 // a and j are fitted as 1 / peak (see the header).
 bool inverse(int target) { return target != kPeakVelocity; }
+
+// Two motions closer than this (squared, in standardized geometry units) are the
+// same pose: the grid records each pose at many payloads, and encoder noise is far
+// below the 1 deg (or mm) floor of the scales.
+constexpr double kSameGeometry2 = 1e-2;
+
+// The jerk peak is the largest level the profile holds for this many samples
+// (20 ms), not its largest sample: the recorded jerk rings past the Limiter's
+// limit where a jerk phase ends (the servo and the derivation's filter: on A4 up
+// to 9 % for a few samples), and safe-brake, which plans at 90 % of the envelope's
+// jerk, then rode 98 % of the true limit, where the monitor's jitter tripped it.
+// Every jerk phase of a PTP lasts longer (a / j is 100 ms or more on every axis).
+// Holding 40 ms removes the rest of the overshoot but also some of the jerk the
+// limit allows (the test split's slowest motion, A2 "shorter", short and
+// jerk-bound, went from 1.047 to 1.051 times the controller's PTP).
+constexpr int kJerkHold = 5;
+
+// The largest value held for `hold` consecutive samples (the largest window minimum).
+double held_peak(const std::vector<double>& values, int hold) {
+  double best = 0;
+  for (size_t k = 0; k + hold <= values.size(); ++k) {
+    double low = values[k];
+    for (int i = 1; i < hold; ++i) low = std::min(low, values[k + i]);
+    best = std::max(best, low);
+  }
+  return best;
+}
 
 // Samples at (nearly) a peak that make a plateau: 40 ms for v, 12 ms for a; the
 // jerk peak is reached at the start of every motion.
@@ -33,16 +61,6 @@ bool dwells(const std::vector<double>& values, double peak, int target) {
   return false;
 }
 
-// The Limiter caps the commanded jerk; a recording holds the measured motion, whose
-// jerk rings around the commanded level as the servo follows (A4 at 76 kg: 5003
-// deg/s^3 at most for a limit of 4584). The level the jerk phases dwell at is the
-// limit: the median of the samples above half the largest.
-double jerk_level(std::vector<double> values, double largest) {
-  values.erase(std::remove_if(values.begin(), values.end(), [&](double v) { return v < 0.5 * largest; }), values.end());
-  if (values.empty()) return largest;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
 
 }  // namespace
 
@@ -86,10 +104,11 @@ EnvelopeData envelope_data(const Dataset& d) {
     std::array<double, kEnvelopeTargets> peak{};
     std::array<bool, kEnvelopeTargets> plateau{};
     for (int t = 0; t < kEnvelopeTargets; ++t) {
-      for (double value : series[t]) peak[t] = std::max(peak[t], value);
+      if (t == kPeakJerk) peak[t] = held_peak(series[t], kJerkHold);
+      else
+        for (double value : series[t]) peak[t] = std::max(peak[t], value);
       plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
     }
-    peak[kPeakJerk] = jerk_level(series[kPeakJerk], peak[kPeakJerk]);
     EnvelopeFeatures x;
     make_envelope_features(m.context, &x);
     e.x.push_back(x);
@@ -143,13 +162,35 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
   // Conservative: each peak is scaled by the smallest truth / prediction over the
   // training motions, each predicted without itself (leave-one-out), capped at 1.
   // A planner that trusts the envelope then stays under the peaks it has seen.
+  // The same with the motion's whole pose left out (all payloads recorded there),
+  // kept with the distance it was predicted from: how wrong the fit is that far
+  // from the nearest recorded pose. Where only one pose knows a peak nothing is left
+  // to predict it from, and a dataset of a single pose gives no steps at all (its
+  // predictions keep the leave-one-out factor).
+  std::array<std::vector<std::pair<double, double>>, kEnvelopeTargets> raw;
   for (size_t r = 0; r < m.x_.size(); ++r) {
-    Envelope e;
-    if (m.predict_raw(m.x_[r], r, &e) != Status::kOk) continue;
+    Envelope loo, lpo;
+    std::array<double, kEnvelopeTargets> nearest;
+    const bool have_loo = m.predict_raw(m.x_[r], r, 0, &loo) == Status::kOk;
+    const bool have_lpo = m.predict_raw(m.x_[r], r, kSameGeometry2, &lpo, &nearest) == Status::kOk;
     for (int t = 0; t < kEnvelopeTargets; ++t) {
       if (std::isnan(m.y_[r][t])) continue;
       const double truth = inverse(t) ? 1.0 / m.y_[r][t] : m.y_[r][t];
-      m.factor_[t] = std::min(m.factor_[t], truth / e.peak[t]);
+      if (have_loo) m.factor_[t] = std::min(m.factor_[t], truth / loo.peak[t]);
+      if (have_lpo) raw[t].push_back({nearest[t], truth / lpo.peak[t]});
+    }
+  }
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    std::sort(raw[t].begin(), raw[t].end());
+    double worst = m.factor_[t];
+    for (const auto& [d2, ratio] : raw[t]) {
+      if (ratio >= worst) continue;  // only where the running worst gets worse
+      worst = ratio;
+      // Motions at the same distance (the two directions of a recording, the
+      // payloads of a pose) make one step, at the worst of them.
+      auto& steps = m.geometry_steps_[t];
+      if (!steps.empty() && d2 - steps.back().first <= kSameGeometry2) steps.back().second = worst;
+      else steps.push_back({d2, worst});
     }
   }
   return m;
@@ -160,13 +201,30 @@ Status EnvelopeModel::predict(const MotionContext& context, Envelope* out) const
   make_envelope_features(context, &x);
   for (double value : x)
     if (!std::isfinite(value)) return Status::kInvalidInput;
-  const Status st = predict_raw(x, x_.size(), out);
+  std::array<double, kEnvelopeTargets> nearest_d2;
+  const Status st = predict_raw(x, x_.size(), 0, out, &nearest_d2);
   if (st != Status::kOk) return st;
-  for (int t = 0; t < kEnvelopeTargets; ++t) out->peak[t] *= factor_[t];
+  for (int t = 0; t < kEnvelopeTargets; ++t) out->peak[t] *= geometry_factor(t, nearest_d2[t]);
   return Status::kOk;
 }
 
-Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, Envelope* out) const {
+double EnvelopeModel::geometry_factor(int target, double d2) const {
+  // Piecewise linear in the distance through (0, leave-one-out factor) and the
+  // steps: between two calibrated distances the errors are taken to grow
+  // steadily, which is below the step of the nearer one; past the last, its value.
+  const double d = std::sqrt(std::max(0.0, d2));
+  double at = 0, factor = factor_[target];
+  for (const auto& [step_d2, step_factor] : geometry_steps_[target]) {
+    const double step_d = std::sqrt(step_d2);
+    if (d <= step_d) return step_d > at ? factor + (step_factor - factor) * (d - at) / (step_d - at) : step_factor;
+    at = step_d;
+    factor = step_factor;
+  }
+  return factor;
+}
+
+Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, double exclude_d2, Envelope* out,
+                                  std::array<double, kEnvelopeTargets>* nearest_d2) const {
   // Kernel weights on the geometry, relative to the nearest motion so that a pose
   // far from all of them still gets its nearest neighbours' fit.
   std::vector<double> d2(x_.size());
@@ -176,7 +234,7 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, En
       const double z = (x[f] - x_[r][f]) / scale_[f];
       sum += z * z;
     }
-    d2[r] = r == excluded ? INFINITY : sum;
+    d2[r] = r == excluded || sum < exclude_d2 ? INFINITY : sum;
   }
   const double p = x[0] / 100;  // payload in units of 100 kg
   for (int t = 0; t < kEnvelopeTargets; ++t) {
@@ -185,6 +243,7 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, En
     for (size_t r = 0; r < x_.size(); ++r)
       if (!std::isnan(y_[r][t])) nearest = std::min(nearest, d2[r]);
     if (!std::isfinite(nearest)) return Status::kOutsideModel;
+    if (nearest_d2) (*nearest_d2)[t] = nearest;
     // Weighted least squares of y on (1, m, m^2). The degree is at most what the
     // payloads that carry weight can determine, and drops further where the fit
     // comes out non-positive (an extrapolation gone wrong).
@@ -234,6 +293,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"bandwidth", bandwidth_},
                     {"scale", scale_},
                     {"conservative_factor", factor_},
+                    {"geometry_steps", geometry_steps_},
                     {"x", x_},
                     {"y", y}};
   write_file_atomically(path, doc.dump() + "\n");
@@ -261,6 +321,11 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     m.factor_ = doc.at("conservative_factor").get<std::array<double, kEnvelopeTargets>>();
     for (double f : m.factor_)
       if (!(f > 0 && f <= 1)) throw std::runtime_error(path + ": conservative_factor: expected 0 < factor <= 1");
+    m.geometry_steps_ = doc.at("geometry_steps").get<decltype(m.geometry_steps_)>();
+    for (const auto& steps : m.geometry_steps_)
+      for (const auto& [d2, f] : steps)
+        if (!(d2 >= 0 && f > 0 && f <= 1))
+          throw std::runtime_error(path + ": geometry_steps: expected [d2 >= 0, 0 < factor <= 1] pairs");
     m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
     for (const json& row : doc.at("y")) {
       if (!row.is_array() || row.size() != kEnvelopeTargets) throw std::runtime_error(path + ": y: expected 4 per motion");

@@ -405,6 +405,18 @@ TEST_F(LearningTest, EnvelopeLearnsThePeaksAndInterpolatesThePayload) {
     EXPECT_LE(f, 1.0);
     EXPECT_GT(f, 0.9);
   }
+  // Away from the recorded poses the factor only shrinks: the leave-one-out one on
+  // a recorded pose, non-increasing with the distance to the nearest.
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    EXPECT_DOUBLE_EQ(model.geometry_factor(t, 0), model.conservative_factor()[t]);
+    double previous = model.geometry_factor(t, 0);
+    for (double d2 = 0.05; d2 < 100; d2 *= 1.5) {
+      const double f = model.geometry_factor(t, d2);
+      EXPECT_GT(f, 0);
+      EXPECT_LE(f, previous + 1e-15) << envelope_target_name(t) << " at d2 " << d2;
+      previous = f;
+    }
+  }
   const std::string path = (dir_ / "envelope.json").string();
   model.save(path);
   const EnvelopeModel back = EnvelopeModel::load(path, 0);

@@ -21,9 +21,30 @@
 // term takes it). Velocity is fitted as it is. A peak is learned only from
 // motions that dwell at it (a plateau): a short motion that never reaches its
 // velocity limit says nothing about it. The tool enters through its mass only.
+// The jerk peak is the largest level held for 20 ms (the recorded jerk rings past
+// the limit for a few samples where a jerk phase ends; see envelope.cpp).
 // Each peak is finally scaled down by its leave-one-out worst case (see
 // conservative_factor): a controller or planner that trusts it stays under the
 // recorded peaks.
+//
+// That factor only knows interpolation in the payload: leaving one motion out
+// still leaves its pose's other payloads, at distance zero. A motion away from
+// every recorded pose (started mid-range, e.g. by a client restarted mid-motion)
+// is an extrapolation in the geometry, and there the fit over-predicts more (we
+// measured A2 and A3 accelerations 10-13 % above the weakest limit on the path,
+// against a leave-one-out factor of 0.89 and 0.86). So each peak is also
+// calibrated leave-one-pose-out: every training motion predicted without any
+// motion of its pose, which gives, per motion, how far its nearest remaining
+// neighbour was and how much the fit over-predicted from there. The worst of
+// those seen at distances <= d, as a function of d, starts at the leave-one-out
+// factor at d = 0; a prediction at distance d from the nearest training motion is
+// scaled by it, interpolated linearly in d between the calibrated distances (so
+// that it already falls towards the next, worse, step) and held past the last
+// (geometry_factor). On a recorded pose that is the leave-one-out factor; the
+// further a motion is from every recorded pose, the larger the extrapolation
+// errors it is covered for. It costs time off the grid (safe-brake's time ratio
+// to the controller's PTP on random mid-range motions: mean 1.040, up to 1.27)
+// and nothing on it.
 #pragma once
 
 #include <array>
@@ -77,16 +98,28 @@ class EnvelopeModel {
   // Per peak, the scale that makes the leave-one-out predictions of the training
   // motions conservative (<= 1); applied by predict().
   const std::array<double, kEnvelopeTargets>& conservative_factor() const { return factor_; }
+  // The factor predict() applies to peak `target` at squared distance `d2`
+  // (standardized geometry) from the nearest training motion: <= the above,
+  // non-increasing in d2.
+  double geometry_factor(int target, double d2) const;
 
  private:
-  // The fit without the training motion `excluded` (x_.size() = none), unscaled.
-  Status predict_raw(const EnvelopeFeatures& x, size_t excluded, Envelope* out) const;
+  // The fit without the training motion `excluded` (x_.size() = none), nor any
+  // within `exclude_d2` of x (squared standardized geometry distance; 0 = none),
+  // unscaled. `nearest_d2`, if given, receives per peak the squared distance to the
+  // nearest training motion that knows it.
+  Status predict_raw(const EnvelopeFeatures& x, size_t excluded, double exclude_d2, Envelope* out,
+                     std::array<double, kEnvelopeTargets>* nearest_d2 = nullptr) const;
 
   int axis_ = 0;
   std::string dataset_hash_;
   double bandwidth_ = 0.5;        // of the kernel, in standardized units
   EnvelopeFeatures scale_{};      // per geometry feature, for the distance
   std::array<double, kEnvelopeTargets> factor_{{1, 1, 1, 1}};
+  // Per peak, from the leave-one-pose-out predictions: (nearest d2, the worst
+  // truth / prediction at that distance or nearer), ascending in d2, the factor
+  // non-increasing.
+  std::array<std::vector<std::pair<double, double>>, kEnvelopeTargets> geometry_steps_;
   // The training motions: features, and per target the fitted value (peak or
   // 1 / peak), NaN where the motion did not dwell at that peak.
   std::vector<EnvelopeFeatures> x_;
