@@ -117,6 +117,9 @@ refused "serve: a bad real-time priority" "--rt-priority" serve --sensor 127.0.0
 refused "drive: a bad real-time priority" "--rt-priority" drive --listen 127.0.0.1:0 --bounds oracle --rt-priority -3
 refused "serve: a config file that is not there" "nowhere.xml" serve --sensor 127.0.0.1:9 --config "$dir/nowhere.xml"
 refused "drive: a bad listen address" "--listen" drive --listen localhost --bounds oracle
+"$twin" plan-grid --joint A2 --planners safe-brake --split offgrid --offgrid 1 --out "$dir/og" --json > "$dir/og.json" 2> /dev/null
+check "plan-grid offgrid: every mid-range motion reached without a stop" python3 -c "
+import json; r = json.load(open('$dir/og.json'))['planners']['safe-brake']; assert r['runs'] == 8 and r['reached'] == 8 and r['stops'] == 0, r"
 "$twin" plan-grid --joint A1 --planners safe-brake --bounds oracle --out "$dir/pg" --json > "$dir/pg.json" 2> /dev/null
 check "plan-grid: a CSV row per run (8 motions of the test split)" test "$(grep -c '^safe-brake' "$dir/pg/runs.csv")" -eq 8
 check "plan-grid: the tables" grep -q "time ratio to the controller's PTP" "$dir/pg/tables.md"

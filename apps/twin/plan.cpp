@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -158,9 +160,26 @@ struct GridRun {
   std::string pose;
   double payload = 0;
   std::uint64_t seed = 0;
+  double start = NAN, target = NAN;  // KUKA units; NaN: the pose table's
   ClosedLoopResult result;
   std::string error;
 };
+
+// Motions off the grid, as a restarted client or a user's program starts them:
+// per axis, pose and test payload, `count` single-axis motions with start and
+// target drawn (seeded) inside the pose's range, at least 15 % of it apart.
+std::vector<std::pair<double, double>> offgrid_motions(const sim::PoseDefinition& pose, int count, std::mt19937_64* rng) {
+  const double a = pose.position[pose.joint], b = pose.target;
+  const double lo = std::min(a, b), hi = std::max(a, b);
+  // 53 random bits to [0, 1): the same numbers from every standard library.
+  const auto uniform = [&] { return lo + (hi - lo) * static_cast<double>((*rng)() >> 11) * 0x1.0p-53; };
+  std::vector<std::pair<double, double>> out;
+  while (static_cast<int>(out.size()) < count) {
+    const double start = uniform(), target = uniform();
+    if (std::abs(target - start) >= 0.15 * (hi - lo)) out.push_back({std::round(start * 1e4) / 1e4, std::round(target * 1e4) / 1e4});
+  }
+  return out;
+}
 
 std::vector<std::string> split_list(const std::string& text) {
   std::vector<std::string> out;
@@ -202,6 +221,8 @@ void register_plan_grid(CLI::App& app) {
     std::string split = "test";
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
     int seeds = 1;
+    int offgrid = 3;
+    std::uint64_t offgrid_seed = 7;
     std::string out = "out/plan-grid";
     int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     ClosedLoopSpec spec;
@@ -210,8 +231,12 @@ void register_plan_grid(CLI::App& app) {
   auto* o = new Options;
   cmd->add_option("--planners", o->planners, "planners to run")->capture_default_str();
   cmd->add_option("--q2", o->q2, "Q2 values for the thesis planners (table 4-1/4-2)")->capture_default_str();
-  cmd->add_option("--split", o->split, "test (payloads 6 and 76 kg, table 3-1) or all (table 2-7)")
+  cmd->add_option("--split", o->split,
+                  "test (payloads 6 and 76 kg, table 3-1), all (table 2-7), or offgrid (the test payloads, random "
+                  "mid-range starts and targets)")
       ->capture_default_str();
+  cmd->add_option("--offgrid", o->offgrid, "offgrid: motions per axis, pose and payload")->capture_default_str();
+  cmd->add_option("--offgrid-seed", o->offgrid_seed, "offgrid: the seed of the motions drawn")->capture_default_str();
   cmd->add_option("--joint", o->joints, "axes")->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "seeds per motion (the monitor's jitter)")->capture_default_str();
   cmd->add_option("--out", o->out, "folder for runs.csv and tables.md")->capture_default_str();
@@ -220,8 +245,9 @@ void register_plan_grid(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("plan-grid", [&] {
-      if (o->split != "test" && o->split != "all")
-        throw std::invalid_argument("--split: expected test or all, got \"" + o->split + "\"");
+      if (o->split != "test" && o->split != "all" && o->split != "offgrid")
+        throw std::invalid_argument("--split: expected test, all or offgrid, got \"" + o->split + "\"");
+      if (o->offgrid < 1) throw std::invalid_argument("--offgrid: expected >= 1 motions");
       if (o->seeds < 1) throw std::invalid_argument("--seeds: expected >= 1");
       if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
       const std::vector<int> axes = parse_joints(o->joints);
@@ -232,14 +258,19 @@ void register_plan_grid(CLI::App& app) {
           q2s.clear();
           for (const std::string& q : split_list(o->q2)) q2s.push_back(std::stod(q));
         }
-        for (double q2 : q2s)
+        for (double q2 : q2s) {
+          std::mt19937_64 rng(o->offgrid_seed);  // the same motions for every planner and Q2
           for (int axis : axes)
             for (const std::string& pose : sim::pose_names())
               for (double payload : sim::grid_payloads(pose)) {
-                if (o->split == "test" && payload != 6 && payload != 76) continue;
-                for (int s = 1; s <= o->seeds; ++s) runs.push_back({planner, q2, axis, pose, payload,
-                                                                     static_cast<std::uint64_t>(s), {}, {}});
+                if (o->split != "all" && payload != 6 && payload != 76) continue;
+                std::vector<std::pair<double, double>> ranges = {{NAN, NAN}};
+                if (o->split == "offgrid") ranges = offgrid_motions(*sim::find_pose(axis, pose), o->offgrid, &rng);
+                for (const auto& [start, target] : ranges)
+                  for (int s = 1; s <= o->seeds; ++s)
+                    runs.push_back({planner, q2, axis, pose, payload, static_cast<std::uint64_t>(s), start, target, {}, {}});
               }
+        }
       }
       // Options, then the models (once, not in every worker).
       for (const std::string& planner : split_list(o->planners)) {
@@ -267,6 +298,7 @@ void register_plan_grid(CLI::App& app) {
           spec.motion.pose = run.pose;
           spec.motion.payload_kg = run.payload;
           spec.motion.seed = run.seed;
+          if (!std::isnan(run.start)) spec.motion.start_kuka = {run.start}, spec.motion.target_kuka = {run.target};
           try {
             run.result = run_closed_loop(robot, spec);
           } catch (const std::exception& e) {
@@ -286,15 +318,17 @@ void register_plan_grid(CLI::App& app) {
 
       fs::create_directories(o->out);
       std::string csv = "planner,q2,axis,pose,payload_kg,seed,reached,stops,stop_reason,planner_result,time_ratio,"
-                        "final_error,final_command_error,max_limit_ratio,cycle_us_p99,cycle_us_max\n";
+                        "final_error,final_command_error,max_limit_ratio,cycle_us_p99,cycle_us_max,start,target\n";
       char buf[512];
       for (const GridRun& r : runs) {
         const ClosedLoopResult& x = r.result;
-        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f\n",
+        const sim::PoseDefinition& pose = *sim::find_pose(r.axis, r.pose);
+        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f,%g,%g\n",
                       r.planner.c_str(), r.q2, models::axis_name(r.axis), r.pose.c_str(), r.payload,
                       static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
                       x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
-                      x.final_error, x.final_command_error, x.max_limit_ratio, x.cycle_us_p99, x.cycle_us_max);
+                      x.final_error, x.final_command_error, x.max_limit_ratio, x.cycle_us_p99, x.cycle_us_max,
+                      std::isnan(r.start) ? pose.position[r.axis] : r.start, std::isnan(r.target) ? pose.target : r.target);
         csv += buf;
       }
       limiter::write_file_atomically(o->out + "/runs.csv", csv);
