@@ -130,6 +130,9 @@ struct LearningOptions {
   std::string save_envelope(const limiter::Dataset& dataset) const;
 };
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
+// Truth against prediction, one CSV per test motion of `dataset`, into
+// DIR/<model>/<AXIS>/ (`twin evaluate --predictions`; thesis figures 3-3..3-7).
+void write_predictions(const std::string& dir, const limiter::BoundsPredictor& model, const limiter::Dataset& dataset);
 
 // Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
 nlohmann::json kuka_pose(const models::JointVector& q);

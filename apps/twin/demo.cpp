@@ -14,6 +14,7 @@
 #include "closed_loop.hpp"
 #include "commands.hpp"
 #include "rsi_endpoints.hpp"
+#include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
 
@@ -248,7 +249,7 @@ nlohmann::json demo(const DemoOptions& o) {
     return 0;
   });
   std::vector<std::pair<std::string, std::string>> plots;
-  steps.run("plots (gnuplot)", [&] {
+  steps.run("plots (gnuplot; the next-sample models trained on first use)", [&] {
     fs::create_directories(dir / "plots");
     const auto draw = [&](const std::string& kind, const std::string& in, const std::string& file,
                           const std::string& caption) {
@@ -271,6 +272,19 @@ nlohmann::json demo(const DemoOptions& o) {
     peaks.out = (dir / "plots" / "peaks_A1.csv").string();
     write_peaks(peaks);
     draw("peaks", peaks.out, "peaks_A1.png", "A1: peak acceleration and jerk against payload per pose (thesis figures 2-20, 2-21)");
+    // The next-sample predictors of chapter 3 on a held-out motion (76 kg, transp).
+    const limiter::Dataset d = limiter::build_dataset(learning.data_dirs(), 0, learning.dataset_options());
+    for (limiter::ModelKind kind : {limiter::ModelKind::kXgb, limiter::ModelKind::kXgbConservative}) {
+      learning.model = o.model_dir;
+      const std::string path = limiter::model_path(o.model_dir, kind, 0);
+      const std::unique_ptr<limiter::BoundsPredictor> model =
+          fs::exists(path) ? limiter::load_predictor(path, 0) : learning.train_and_save(kind, d, nullptr);
+      write_predictions((dir / "predictions").string(), *model, d);
+      const std::string name = limiter::to_string(kind);
+      draw("prediction", (dir / "predictions" / name / "A1" / "transp_076kg_0.csv").string(), "prediction_" + name + ".png",
+           "A1, " + name + ": the next sample's v, a, j predicted on a held-out motion (76 kg, transp) and the error "
+           "(thesis figures 3-3..3-7)");
+    }
     return 0;
   });
   nlohmann::json summary = {

@@ -117,29 +117,6 @@ std::unique_ptr<limiter::BoundsPredictor> LearningOptions::train_and_save(limite
   return trained;
 }
 
-namespace {
-
-nlohmann::json errors_json(const limiter::QuantityErrors& e) {
-  return {{"max_err", e.max_err}, {"max_err_pct", e.max_err_pct}, {"mae", e.mae},
-          {"mae_pct", e.mae_pct}, {"largest", e.largest}, {"conservative_share", e.conservative_share}};
-}
-
-void print_table(const char* model, int axis, const limiter::SplitErrors& train, const limiter::SplitErrors& test) {
-  const char* u = models::is_linear(axis) ? "mm" : "deg";
-  std::printf("\n%s, %s (train %zu rows, test %zu rows; %% of the largest |value| in the split)\n", model,
-              models::axis_name(axis), train.rows, test.rows);
-  std::printf("  %-4s %12s %9s %10s %8s | %12s %9s %10s %8s | %s\n", "", "max err", "max err%", "MAE", "MAE%",
-              "max err", "max err%", "MAE", "MAE%", "conservative");
-  static const char* units[] = {"/s", "/s^2", "/s^3"};
-  for (int q = 0; q < limiter::kQuantities; ++q) {
-    const auto& a = train.quantity[q];
-    const auto& b = test.quantity[q];
-    std::printf("  %-4s %12.4g %8.3f%% %10.4g %7.3f%% | %12.4g %8.3f%% %10.4g %7.3f%% | %6.2f%%   [%s%s]\n",
-                limiter::quantity_name(q), a.max_err, a.max_err_pct, a.mae, a.mae_pct, b.max_err, b.max_err_pct, b.mae,
-                b.mae_pct, 100 * b.conservative_share, u, units[q]);
-  }
-}
-
 // Truth against prediction, one CSV per test motion (thesis figures 3-3..3-7).
 void write_predictions(const std::string& dir, const limiter::BoundsPredictor& model, const limiter::Dataset& d) {
   const fs::path folder = fs::path(dir) / limiter::to_string(model.info().kind) / models::axis_name(d.axis);
@@ -163,6 +140,30 @@ void write_predictions(const std::string& dir, const limiter::BoundsPredictor& m
     limiter::write_file_atomically(path, text);
   }
 }
+
+namespace {
+
+nlohmann::json errors_json(const limiter::QuantityErrors& e) {
+  return {{"max_err", e.max_err}, {"max_err_pct", e.max_err_pct}, {"mae", e.mae},
+          {"mae_pct", e.mae_pct}, {"largest", e.largest}, {"conservative_share", e.conservative_share}};
+}
+
+void print_table(const char* model, int axis, const limiter::SplitErrors& train, const limiter::SplitErrors& test) {
+  const char* u = models::is_linear(axis) ? "mm" : "deg";
+  std::printf("\n%s, %s (train %zu rows, test %zu rows; %% of the largest |value| in the split)\n", model,
+              models::axis_name(axis), train.rows, test.rows);
+  std::printf("  %-4s %12s %9s %10s %8s | %12s %9s %10s %8s | %s\n", "", "max err", "max err%", "MAE", "MAE%",
+              "max err", "max err%", "MAE", "MAE%", "conservative");
+  static const char* units[] = {"/s", "/s^2", "/s^3"};
+  for (int q = 0; q < limiter::kQuantities; ++q) {
+    const auto& a = train.quantity[q];
+    const auto& b = test.quantity[q];
+    std::printf("  %-4s %12.4g %8.3f%% %10.4g %7.3f%% | %12.4g %8.3f%% %10.4g %7.3f%% | %6.2f%%   [%s%s]\n",
+                limiter::quantity_name(q), a.max_err, a.max_err_pct, a.mae, a.mae_pct, b.max_err, b.max_err_pct, b.mae,
+                b.mae_pct, 100 * b.conservative_share, u, units[q]);
+  }
+}
+
 
 // Per peak: max error, MAE (KUKA units) and both as % of the split's largest peak.
 nlohmann::json envelope_errors(const limiter::EnvelopeModel& model, const limiter::Dataset& d,
