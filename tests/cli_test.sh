@@ -23,21 +23,12 @@ bad() {  # bad NAME EXPECTED_WORD ARGS...
   local name="$1" word="$2"; shift 2
   local out="$dir/bad.csv"
   rm -f "$out"
-  "$twin" "$@" --out "$out" > /dev/null 2> "$dir/err"
-  local rc=$?
-  check "$name: non-zero exit" test "$rc" -ne 0
-  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
-  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+  fails_in_one_line "$name" "$word" "$twin" "$@" --out "$out"
   check "$name: nothing written" test ! -e "$out"
   check "$name: no temporary left" bash -c "! ls '$dir' | grep -q tmp"
 }
 refused() {  # refused NAME EXPECTED_WORD ARGS...: for commands that write no single file
-  local name="$1" word="$2"; shift 2
-  "$twin" "$@" > /dev/null 2> "$dir/err"
-  local rc=$?
-  check "$name: non-zero exit" test "$rc" -ne 0
-  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
-  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+  fails_in_one_line "$1" "$2" "$twin" "${@:3}"
 }
 bad "unknown pose" "--pose" record --joint A1 --pose nowhere
 bad "unknown joint" "--joint" record --joint A9

@@ -30,9 +30,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// What --in names: one CSV, a folder of CSVs, or a comma-separated list of CSVs.
+enum class Input { kFile, kFolder, kList };
+
 struct Kind {
   const char* name;
-  bool folder;                        // the input is a folder of CSVs, not one CSV
+  const char* script;                 // of plots/: kinds that differ only in input share one
+  Input input;
   std::vector<std::string> columns;   // required, numeric unless in `text`
   std::vector<std::string> text;
   int width, height;                  // the script's default canvas
@@ -40,16 +44,18 @@ struct Kind {
 
 const std::vector<Kind>& kinds() {
   static const std::vector<Kind> k = {
-      {"prediction", false, {"sample", "v", "v_pred", "a", "a_pred", "j", "j_pred"}, {}, 1200, 1500},
-      {"peaks", false, {"pose", "payload_kg", "max_a", "max_j"}, {"pose"}, 1200, 900},
+      {"prediction", "prediction", Input::kFile, {"sample", "v", "v_pred", "a", "a_pred", "j", "j_pred"}, {}, 1200, 1500},
+      {"compare", "prediction", Input::kList, {"sample", "v", "v_pred", "a", "a_pred", "j", "j_pred"}, {}, 1200, 1500},
+      {"peaks", "peaks", Input::kFile, {"pose", "payload_kg", "max_a", "max_j"}, {"pose"}, 1200, 900},
       {"trace",
-       false,
+       "trace",
+       Input::kFile,
        {"t", "q", "v", "a", "j", "q_measured", "v_bound", "a_upper", "a_lower", "j_bound", "target", "stop"},
        {},
        1200,
        1500},
-      {"stops", true, {"t", "v", "stop"}, {}, 1200, 700},
-      {"front", false, {"alpha", "gamma", "stop_rate", "time_ratio", "pareto"}, {}, 1000, 800},
+      {"stops", "stops", Input::kFolder, {"t", "v", "stop"}, {}, 1200, 700},
+      {"front", "front", Input::kFile, {"alpha", "gamma", "stop_rate", "time_ratio", "pareto"}, {}, 1000, 800},
   };
   return k;
 }
@@ -152,11 +158,118 @@ struct Picture {
   std::string unit = "deg";
 };
 
+// One CSV that --in names, checked; a folder is refused here, where the kind is known.
+CsvInfo check_file(const Kind& kind, const std::string& path) {
+  if (fs::is_directory(path))
+    throw std::invalid_argument("--in: " + path + " is a folder, " + kind.name +
+                                (kind.input == Input::kList ? " plots a list of CSVs" : " plots one CSV"));
+  return check_csv(path, kind);
+}
+
+// What a CSV of `twin evaluate --predictions DIR` is of, from its place
+// DIR/<model>/<AXIS>/<recording>_<k>.csv and its comments. Off that layout the axis
+// and model are empty and the motion is the file's name.
+struct PredictionFile {
+  std::string axis, model, motion;
+};
+
+PredictionFile prediction_file(const std::string& in, const CsvInfo& info) {
+  const fs::path path(in);
+  PredictionFile f;
+  const std::string axis = path.parent_path().filename().string();
+  if (models::axis_index(axis) < 0) {
+    f.motion = path.filename().string();
+    return f;
+  }
+  f.axis = axis;
+  f.model = path.parent_path().parent_path().filename().string();
+  const std::string stem = path.stem().string();
+  const size_t underscore = stem.rfind('_');
+  f.motion = (info.comments.count("recording") ? info.comments.at("recording") : path.filename().string()) +
+             (underscore == std::string::npos ? "" : ", test motion " + stem.substr(underscore + 1));
+  return f;
+}
+
+// One item of a list --in: LABEL=PATH or PATH. It is split at the last '=' so that
+// a label may hold one ("alpha=0.2"); an item naming an existing file is a path whole.
+struct Labelled {
+  std::string label, path;
+};
+
+std::vector<Labelled> parse_list(const std::string& in) {
+  std::vector<Labelled> items;
+  for (const std::string& item : split(in, ',')) {
+    Labelled l;
+    const size_t eq = item.rfind('=');
+    if (eq == std::string::npos || fs::exists(item)) {
+      l.path = item;
+    } else {
+      l.label = item.substr(0, eq);
+      l.path = item.substr(eq + 1);
+      if (l.label.empty()) throw std::invalid_argument("--in: \"" + item + "\": an empty label before '='");
+    }
+    if (l.path.empty()) throw std::invalid_argument("--in: an item without a file in \"" + in + "\"");
+    items.push_back(l);
+  }
+  return items;
+}
+
+// Several predictions of one motion (compare): each file checked, the files shown
+// to be of one motion, the labels completed, and the lists handed to gnuplot as
+// arrays (any path, any label: no word splitting).
+Picture prepare_list(const Kind& kind, const std::string& in) {
+  const std::vector<Labelled> items = parse_list(in);
+  if (items.size() < 2)
+    throw std::invalid_argument("--in: " + std::string(kind.name) +
+                                " overlays two or more CSVs, comma-separated (prediction plots one)");
+  std::vector<CsvInfo> infos;
+  std::vector<PredictionFile> files;
+  for (const Labelled& item : items) {
+    infos.push_back(check_file(kind, item.path));
+    files.push_back(prediction_file(item.path, infos.back()));
+  }
+  // Every prediction is drawn against the first file's truth, row by row.
+  const auto recording = [&](size_t i) {
+    const auto it = infos[i].comments.find("recording");
+    return it == infos[i].comments.end() ? std::string() : it->second;
+  };
+  for (size_t i = 1; i < items.size(); ++i) {
+    if (infos[i].rows != infos[0].rows)
+      throw std::runtime_error(items[i].path + ": " + std::to_string(infos[i].rows) + " rows, " + items[0].path +
+                               " has " + std::to_string(infos[0].rows) + " (compare needs predictions of one motion)");
+    if (!recording(0).empty() && !recording(i).empty() && recording(i) != recording(0))
+      throw std::runtime_error(items[i].path + ": a prediction of " + recording(i) + ", " + items[0].path + " of " +
+                               recording(0));
+  }
+  Picture p;
+  if (!files[0].axis.empty()) p.unit = unit_of_axis(files[0].axis);
+  p.title = (files[0].axis.empty() ? "" : files[0].axis + ": ") + "truth against " + std::to_string(items.size()) +
+            " predictions, " + files[0].motion;
+  std::string paths, labels;
+  for (size_t i = 0; i < items.size(); ++i) {
+    // Unlabelled, a file is called by its model where that tells it apart, else by its path.
+    std::string label = items[i].label;
+    if (label.empty()) {
+      const std::string& model = files[i].model;
+      const bool unique = !model.empty() && std::count_if(files.begin(), files.end(), [&](const PredictionFile& f) {
+                                              return f.model == model;
+                                            }) == 1;
+      label = unique ? model : items[i].path;
+    }
+    paths += (i == 0 ? "" : ", ") + gp_string(items[i].path);
+    labels += (i == 0 ? "" : ", ") + gp_string(label);
+  }
+  const std::string n = std::to_string(items.size());
+  p.variables = "array file[" + n + "] = [" + paths + "]; array label[" + n + "] = [" + labels + "]; ";
+  return p;
+}
+
 // Reads and checks the input, and says what the picture is of (title, units) from
 // the file's comments and place.
 Picture prepare(const Kind& kind, const std::string& in) {
+  if (kind.input == Input::kList) return prepare_list(kind, in);
   Picture p;
-  if (kind.folder) {
+  if (kind.input == Input::kFolder) {
     if (!fs::is_directory(in)) throw std::invalid_argument("--in: " + in + " is not a folder (" + kind.name +
                                                            " plots every CSV in a folder)");
     std::vector<std::string> files;
@@ -181,24 +294,12 @@ Picture prepare(const Kind& kind, const std::string& in) {
     p.variables = "files=" + gp_string(list) + "; ";
     return p;
   }
-  if (fs::is_directory(in)) throw std::invalid_argument("--in: " + in + " is a folder, " + kind.name + " plots one CSV");
-  const CsvInfo info = check_csv(in, kind);
-  const fs::path path(in);
+  const CsvInfo info = check_file(kind, in);
   const std::string name = kind.name;
   if (name == "prediction") {
-    // twin evaluate writes DIR/<model>/<AXIS>/<recording>_<k>.csv.
-    const std::string axis = path.parent_path().filename().string();
-    const std::string model = path.parent_path().parent_path().filename().string();
-    const std::string recording = info.comments.count("recording") ? info.comments.at("recording") : path.filename().string();
-    if (models::axis_index(axis) >= 0) {
-      p.unit = unit_of_axis(axis);
-      const std::string stem = path.stem().string();
-      const size_t underscore = stem.rfind('_');
-      p.title = axis + ", " + model + ": truth against prediction, " + recording +
-                (underscore == std::string::npos ? "" : ", test motion " + stem.substr(underscore + 1));
-    } else {
-      p.title = "truth against prediction, " + path.filename().string();
-    }
+    const PredictionFile f = prediction_file(in, info);
+    if (!f.axis.empty()) p.unit = unit_of_axis(f.axis);
+    p.title = (f.axis.empty() ? "" : f.axis + ", " + f.model + ": ") + "truth against prediction, " + f.motion;
   } else if (name == "peaks") {
     const std::string axis = info.comments.count("axis") ? info.comments.at("axis") : "";
     if (!axis.empty()) p.unit = unit_of_axis(axis);
@@ -311,11 +412,11 @@ nlohmann::json draw_plot(const PlotRequest& o) {
   }
   if (!o.unit.empty() && o.unit != "deg" && o.unit != "mm")
     throw std::invalid_argument("--unit: expected deg or mm, got \"" + o.unit + "\"");
-  if (o.squared && std::string(kind.name) != "prediction")
-    throw std::invalid_argument("--squared: only for the prediction plot");
+  if (o.squared && std::string(kind.script) != "prediction")
+    throw std::invalid_argument("--squared: only for the prediction and compare plots");
   Picture p = prepare(kind, o.in);
-  const char* script = plot_script_text(kind.name);
-  if (!script) throw std::logic_error(std::string("no built-in script for ") + kind.name);
+  const char* script = plot_script_text(kind.script);
+  if (!script) throw std::logic_error(std::string("no built-in script for ") + kind.script);
 
   const fs::path out(o.out);
   if (fs::is_directory(out)) throw std::invalid_argument("--out: " + o.out + " is a folder");
@@ -424,13 +525,13 @@ void register_plot(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand("plot", "draw a thesis-style figure (PNG) from a CSV with gnuplot (plots/README.md)");
     auto* o = new PlotRequest;
-    cmd->add_option("KIND", o->kind, "prediction, peaks, trace, stops or front")->required();
-    cmd->add_option("--in", o->in, "input CSV (a folder of trace CSVs for stops)")->required();
+    cmd->add_option("KIND", o->kind, "prediction, compare, peaks, trace, stops or front")->required();
+    cmd->add_option("--in", o->in, "input CSV (a folder of trace CSVs for stops; [LABEL=]CSV,[LABEL=]CSV,... for compare)")->required();
     cmd->add_option("--out", o->out, "PNG file")->required();
     cmd->add_option("--title", o->title, "title (default: from the input's comments)");
     cmd->add_option("--size", o->size, "WIDTHxHEIGHT in pixels (default per kind)");
     cmd->add_option("--unit", o->unit, "deg or mm (default: from the input's axis)");
-    cmd->add_flag("--squared", o->squared, "prediction: error as y_p^2 - y_r^2 (thesis figure 3-7)");
+    cmd->add_flag("--squared", o->squared, "prediction, compare: error as y_p^2 - y_r^2 (thesis figure 3-7)");
     cmd->add_flag("--json", o->json, "print one JSON summary line last");
     cmd->callback([o] {
       guarded("plot", [&] {

@@ -61,11 +61,7 @@ drawn() {
 refused() {
   local name="$1" word="$2" out="$3"; shift 3
   rm -f "$out"
-  "$@" > /dev/null 2> "$dir/err"
-  local rc=$?
-  check "$name: non-zero exit" test "$rc" -ne 0
-  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
-  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+  fails_in_one_line "$name" "$word" "$@"
   check "$name: no picture" test ! -e "$out"
   check "$name: no temporary left" bash -c "! ls -a '$(dirname "$out")' | grep -q tmp"
 }
@@ -82,21 +78,36 @@ check "peaks: peaks are positive" bash -c "grep -v '^#' '$dir/peaks.csv' | tail 
 drawn "peaks" "$dir/peaks.png" 1200 900
 
 # prediction: a synthetic motion in the layout of twin evaluate --predictions.
-mkdir -p "$dir/pred/xgb/A1"
-awk 'BEGIN {
-  print "# twin-predictions 1"; print "# recording: conf1_006kg.csv"; print "sample,progress,v,v_pred,a,a_pred,j,j_pred"
-  pi = 3.141592653589793
-  for (s = 0; s < 500; s++) {
-    t = s * 0.004; v = 100 * sin(pi * t / 2) ^ 2; a = 50 * pi * sin(pi * t); j = 50 * pi * pi * cos(pi * t)
-    printf "%d,%.4f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f\n", s, s / 499, v, 0.98 * v, a, 0.97 * a, j, 0.9 * j
-  }
-}' > "$dir/pred/xgb/A1/conf1_006kg_0.csv"
+prediction() {  # prediction FILE SHARE [SAMPLES]: predicts that share of the truth
+  mkdir -p "$(dirname "$1")"
+  awk -v share="$2" -v samples="${3:-500}" 'BEGIN {
+    print "# twin-predictions 1"; print "# recording: conf1_006kg.csv"; print "sample,progress,v,v_pred,a,a_pred,j,j_pred"
+    pi = 3.141592653589793
+    for (s = 0; s < samples; s++) {
+      t = s * 0.004; v = 100 * sin(pi * t / 2) ^ 2; a = 50 * pi * sin(pi * t); j = 50 * pi * pi * cos(pi * t)
+      printf "%d,%.4f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f\n", s, s / (samples - 1), v, share * v, a, share * a, j, share * j
+    }
+  }' > "$1"
+}
+prediction "$dir/pred/xgb/A1/conf1_006kg_0.csv" 0.97
 "$twin" plot prediction --in "$dir/pred/xgb/A1/conf1_006kg_0.csv" --out "$dir/prediction.png" --json > "$dir/plot.json"
 drawn "prediction" "$dir/prediction.png" 1200 1500
 check "plot --json: one line with the size" bash -c "test \$(wc -l < '$dir/plot.json') -eq 1 && grep -q '\"width\":1200' '$dir/plot.json'"
 "$twin" plot prediction --squared --size 800x1000 --title "squared error" \
   --in "$dir/pred/xgb/A1/conf1_006kg_0.csv" --out "$dir/out/squared.png" > /dev/null
 drawn "prediction --squared --size" "$dir/out/squared.png" 800 1000
+
+# compare: the same motion predicted by three models, labelled and not.
+prediction "$dir/p1/xgb_conservative/A1/conf1_006kg_0.csv" 0.95
+prediction "$dir/p2/xgb_conservative/A1/conf1_006kg_0.csv" 0.85
+"$twin" plot compare --json --out "$dir/compare.png" \
+  --in "alpha 0 gamma 1.5=$dir/p1/xgb_conservative/A1/conf1_006kg_0.csv,alpha=0.2 gamma=1.5=$dir/p2/xgb_conservative/A1/conf1_006kg_0.csv,$dir/pred/xgb/A1/conf1_006kg_0.csv" \
+  > "$dir/compare.json"
+drawn "compare" "$dir/compare.png" 1200 1500
+check "compare --json: one line" test "$(wc -l < "$dir/compare.json")" -eq 1
+"$twin" plot compare --squared --size 900x1100 --out "$dir/compare_squared.png" \
+  --in "$dir/p1/xgb_conservative/A1/conf1_006kg_0.csv,$dir/p2/xgb_conservative/A1/conf1_006kg_0.csv" > /dev/null
+drawn "compare --squared --size" "$dir/compare_squared.png" 900 1100
 
 # trace and stops: synthetic closed-loop runs in the format of twin plan --trace.
 trace() {  # trace FILE STOP_TIME (0 = reached)
@@ -142,6 +153,9 @@ sed '20s/^\([^,]*\),[^,]*,/\1,abc,/' "$dir/trace.csv" > "$dir/text.csv"
 refused "not a number" "abc" "$dir/bad.png" "$twin" plot trace --in "$dir/text.csv" --out "$dir/bad.png"
 grep '^#\|^t,' "$dir/trace.csv" > "$dir/empty.csv"
 refused "no data rows" "no data" "$dir/bad.png" "$twin" plot trace --in "$dir/empty.csv" --out "$dir/bad.png"
+prediction "$dir/short/xgb/A1/conf1_006kg_0.csv" 0.95 400
+refused "compare: rows differ" "short/xgb/A1/conf1_006kg_0.csv: 400 rows" "$dir/bad.png" "$twin" plot compare \
+  --in "a=$dir/pred/xgb/A1/conf1_006kg_0.csv,b=$dir/short/xgb/A1/conf1_006kg_0.csv" --out "$dir/bad.png"
 refused "stops needs a folder" "folder" "$dir/bad.png" "$twin" plot stops --in "$dir/trace.csv" --out "$dir/bad.png"
 refused "bad size" "--size" "$dir/bad.png" "$twin" plot front --size big --in "$dir/front.csv" --out "$dir/bad.png"
 refused "no gnuplot" "gnuplot" "$dir/bad.png" env PATH=/nonexistent "$twin" plot front --in "$dir/front.csv" --out "$dir/bad.png"

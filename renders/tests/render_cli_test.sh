@@ -52,12 +52,7 @@ assert len([f for f in os.listdir('$dir/frames') if f.endswith('.png')]) == s['f
 "
 
 refused() {  # refused NAME EXPECTED_WORD ARGS...
-  local name="$1" word="$2"; shift 2
-  "$twin" "$@" > /dev/null 2> "$dir/err"
-  local rc=$?
-  check "$name: non-zero exit" test "$rc" -ne 0
-  check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
-  check "$name: names '$word'" grep -q -- "$word" "$dir/err"
+  fails_in_one_line "$1" "$2" "$twin" "${@:3}"
 }
 refused "bad camera" "--camera" render --poses --camera front --out "$dir/bad"
 check "bad camera: nothing written" test ! -e "$dir/bad"
