@@ -274,17 +274,35 @@ nlohmann::json demo(const DemoOptions& o) {
     draw("peaks", peaks.out, "peaks_A1.png", "A1: peak acceleration and jerk against payload per pose (thesis figures 2-20, 2-21)");
     // The next-sample predictors of chapter 3 on a held-out motion (76 kg, transp).
     const limiter::Dataset d = limiter::build_dataset(learning.data_dirs(), 0, learning.dataset_options());
-    for (limiter::ModelKind kind : {limiter::ModelKind::kXgb, limiter::ModelKind::kXgbConservative}) {
-      learning.model = o.model_dir;
-      const std::string path = limiter::model_path(o.model_dir, kind, 0);
+    // Trained on first use, then cached; a cached file says which alpha, gamma it has.
+    const auto predictions = [&](limiter::ModelKind kind, const std::string& model_dir, const std::string& out) {
+      learning.model = model_dir;
+      const std::string path = limiter::model_path(model_dir, kind, 0);
       const std::unique_ptr<limiter::BoundsPredictor> model =
           fs::exists(path) ? limiter::load_predictor(path, 0) : learning.train_and_save(kind, d, nullptr);
-      write_predictions((dir / "predictions").string(), *model, d);
+      write_predictions((dir / out).string(), *model, d);
+      char label[96];
+      if (kind == limiter::ModelKind::kXgb) std::snprintf(label, sizeof label, "xgb (squared error)");
+      else std::snprintf(label, sizeof label, "alpha %g gamma %g", model->info().alpha, model->info().gamma);  // no comma: the list separator
+      return label + std::string("=") + (dir / out / limiter::to_string(kind) / "A1" / "transp_076kg_0.csv").string();
+    };
+    std::string compared;
+    for (limiter::ModelKind kind : {limiter::ModelKind::kXgb, limiter::ModelKind::kXgbConservative}) {
+      const std::string labelled = predictions(kind, o.model_dir, "predictions");
+      compared += (compared.empty() ? "" : ",") + labelled;
       const std::string name = limiter::to_string(kind);
-      draw("prediction", (dir / "predictions" / name / "A1" / "transp_076kg_0.csv").string(), "prediction_" + name + ".png",
+      draw("prediction", labelled.substr(labelled.find('=') + 1), "prediction_" + name + ".png",
            "A1, " + name + ": the next sample's v, a, j predicted on a held-out motion (76 kg, transp) and the error "
            "(thesis figures 3-3..3-7)");
     }
+    // A more conservative pair beside it (thesis figure 5-4).
+    learning.training.alpha = 0.2;
+    learning.training.gamma = 1.5;
+    compared += "," + predictions(limiter::ModelKind::kXgbConservative, o.model_dir + "/alpha0.2_gamma1.5",
+                                  "predictions_alpha0.2_gamma1.5");
+    draw("compare", compared, "compare_alpha_gamma.png",
+         "A1: squared error and the conservative objective (3-3) with two (alpha, gamma) pairs on the same held-out "
+         "motion (thesis figure 5-4)");
     return 0;
   });
   nlohmann::json summary = {
