@@ -97,7 +97,9 @@ check "evaluate: a broken cached model is retrained, and says so" grep -q "retra
 check "evaluate: ... and replaced" grep -q '"axis":"E1"' "$dir/models/xgb/E1.json"
 
 # Closed loop: one motion, then a small grid (oracle bounds need no models).
-"$twin" plan --joint A1 --pose shorter --payload 6 --bounds oracle --json > "$dir/plan.json"
+"$twin" plan --joint A1 --pose shorter --payload 6 --bounds oracle --recording "$dir/run.csv" --json > "$dir/plan.json"
+"$twin" render --recording "$dir/run.csv" --every 50 --width 160 --height 120 --out "$dir/run_frames" > /dev/null
+check "plan --recording: a planned motion twin render draws" test "$(ls "$dir/run_frames" | grep -c '\.png$')" -gt 5
 for key in reached stops stop_reasons time_ratio final_error max_limit_ratio cycle_us_p50 cycle_us_p99 cycle_us_max; do
   check "plan --json has $key" grep -q "\"$key\"" "$dir/plan.json"
 done

@@ -145,6 +145,8 @@ void ensure_models(const ClosedLoopSpec& spec);
 struct ClosedLoopResult;
 // `twin plan --trace`: every cycle of a run as CSV (plots/ draws it), written atomically.
 void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);
+// `twin plan --recording`: the run's measured positions as a recording CSV.
+void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);
 // The summary `twin plan --json` prints.
 nlohmann::json closed_loop_json(const ClosedLoopResult& r);
 

@@ -50,25 +50,6 @@ class Steps {
   int total_, done_ = 0;
 };
 
-// The run's measured positions as a recording, as `twin record` writes one.
-void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
-  limiter::Recording rec;
-  rec.meta.joints = models::axis_name(motion.joints[0]);
-  rec.meta.pose = motion.pose;
-  rec.meta.payload_kg = motion.payload_kg;
-  rec.meta.seed = motion.seed;
-  rec.meta.limiter = "closed loop (safe-brake)";
-  for (size_t k = 0; k < r.positions.size(); ++k) {
-    models::JointVector q;
-    for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, r.positions[k][i]);
-    rec.time_s.push_back(k * rec.meta.dt_s);
-    rec.position_kuka.push_back(q);
-  }
-  rec.meta.start_kuka = rec.position_kuka.front();
-  rec.meta.target_kuka = rec.position_kuka.back();
-  limiter::write_recording(path, rec);
-}
-
 // twin serve and twin drive in one process, on loopback, in lock-step.
 std::pair<nlohmann::json, nlohmann::json> run_over_rsi(const ClosedLoopSpec& spec, const MotionOptions& motion,
                                                        const std::string& log) {

@@ -96,6 +96,25 @@ void ensure_models(const ClosedLoopSpec& spec) {
   }
 }
 
+// The run's measured positions as a recording, as `twin record` writes one.
+void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  limiter::Recording rec;
+  rec.meta.joints = models::axis_name(motion.joints[0]);
+  rec.meta.pose = motion.pose;
+  rec.meta.payload_kg = motion.payload_kg;
+  rec.meta.seed = motion.seed;
+  rec.meta.limiter = "closed loop (safe-brake)";
+  for (size_t k = 0; k < r.positions.size(); ++k) {
+    models::JointVector q;
+    for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, r.positions[k][i]);
+    rec.time_s.push_back(k * rec.meta.dt_s);
+    rec.position_kuka.push_back(q);
+  }
+  rec.meta.start_kuka = rec.position_kuka.front();
+  rec.meta.target_kuka = rec.position_kuka.back();
+  limiter::write_recording(path, rec);
+}
+
 void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
   std::string text = "# twin-trace 1\n# axis: " + std::string(models::axis_name(motion.joints[0])) +
                      "\n# pose: " + motion.pose + "\n# payload_kg: " + std::to_string(motion.payload_kg) +
@@ -117,11 +136,13 @@ void register_plan(CLI::App& app) {
   auto* spec = new ClosedLoopSpec;
   auto* json = new bool(false);
   auto* trace = new std::string;
+  auto* recording = new std::string;
   add_motion_options(cmd, motion);
   add_closed_loop_options(cmd, spec);
   cmd->add_option("--trace", *trace, "write every cycle (command, its derivatives, the true limits) to this CSV");
+  cmd->add_option("--recording", *recording, "write the run's measured positions as a recording (twin render draws it)");
   cmd->add_flag("--json", *json, "print one JSON summary line last");
-  cmd->callback([motion, spec, json, trace] {
+  cmd->callback([motion, spec, json, trace, recording] {
     guarded("plan", [&] {
       finish_motion_options(motion);
       spec->motion = motion->spec;
@@ -130,6 +151,7 @@ void register_plan(CLI::App& app) {
       ensure_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);
       if (!trace->empty()) write_trace(*trace, r, spec->motion);
+      if (!recording->empty()) write_run_recording(*recording, r, spec->motion);
       const nlohmann::json j = closed_loop_json(r);
       if (*json) {
         std::cout << j.dump() << std::endl;

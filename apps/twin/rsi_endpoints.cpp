@@ -94,6 +94,10 @@ nlohmann::json run_serve(const ServeOptions& o) {
   std::uint64_t ipoc = 1000;
   JointVector correction{}, total_kuka{};
   int late = 0, late_in_a_row = 0, ignored = 0, cycles = 0;
+  // The robot's own clock: cycles that began over 1 ms after their tick (this
+  // process was not scheduled), which a real controller never has.
+  int overruns = 0;
+  double worst_overrun_us = 0;
   std::string ended_by = "max cycles";
   std::vector<std::string> stops;
   char out[rsi::kMaxDatagram], in[rsi::kMaxDatagram + 1];
@@ -194,9 +198,15 @@ nlohmann::json run_serve(const ServeOptions& o) {
       tick.tv_nsec += 4000000;
       if (tick.tv_nsec >= 1000000000) tick.tv_nsec -= 1000000000, ++tick.tv_sec;
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &tick, nullptr);
+      timespec now;
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      const double behind_us = (now.tv_sec - tick.tv_sec) * 1e6 + (now.tv_nsec - tick.tv_nsec) * 1e-3;
+      if (behind_us > 1000) ++overruns;
+      worst_overrun_us = std::max(worst_overrun_us, behind_us);
     }
   }
   const nlohmann::json summary = {{"cycles", cycles},          {"late_packets", late},
+                                  {"robot_overruns", overruns}, {"robot_worst_overrun_us", worst_overrun_us},
                                   {"ignored_datagrams", ignored}, {"stops", stops.size()},
                                   {"stop_reasons", stops},     {"ended_by", ended_by},
                                   {"final_position", kuka_pose(controller.measured_position())},
