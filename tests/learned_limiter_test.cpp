@@ -183,6 +183,29 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeStaysUnderTheLimitsOffTheGri
     }
 }
 
+// A synchronized A1 + A2 motion: A2 stretches the arm, so A1's limits fall along
+// the way. The envelope of the start pose alone let A1 run 14 % over its true jerk
+// limit at the end; the smallest over poses along the path holds.
+TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeHoldsForSynchronizedMotions) {
+  for (double payload : {6.0, 76.0})
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+      app::ClosedLoopSpec spec;
+      spec.motion.joints = {0, 1};
+      spec.motion.pose = "transp";
+      spec.motion.target_kuka = {90, -60};
+      spec.motion.payload_kg = payload;
+      spec.motion.seed = seed;
+      spec.bounds = "real";
+      spec.model_dir = models_dir();
+      const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
+      SCOPED_TRACE(std::to_string(payload) + " kg, seed " + std::to_string(seed));
+      EXPECT_TRUE(r.reached) << r.planner_result;
+      EXPECT_TRUE(r.stops.empty()) << (r.stops.empty() ? "" : r.stops[0].describe());
+      EXPECT_LT(r.max_limit_ratio, 1.0) << r.max_limit;
+      EXPECT_LE(r.time_ratio, 1.10);
+    }
+}
+
 TEST_F(LearnedLimiter, ChosenByName) {
   const models::Payload p = models::barbell_payload(76);
   sim::Twin twin(robot(), p);

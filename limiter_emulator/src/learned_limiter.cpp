@@ -1,11 +1,17 @@
 #include "twin/limiter/learned_limiter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
 namespace twin::limiter {
 namespace fs = std::filesystem;
+
+namespace {
+// Poses along a motion at which the envelope is asked (start and target included).
+constexpr int kPathSamples = 9;
+}  // namespace
 
 EnvelopeSet load_envelope_set(const std::string& dir) {
   EnvelopeSet set;
@@ -36,17 +42,28 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
   c.payload_kg = payload_.mass;
   c.tool_inertia = payload_.thesis_inertia;
   c.tool_com = payload_.com;
-  for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start[i]);
   for (int axis = 0; axis < kAxes; ++axis) {
     AxisLimits& lim = limits_.axis[axis];
     lim = {rated_velocity_[axis], 0, 0, 0};
     if (std::abs(target[axis] - start[axis]) < 1e-12) continue;
     if (!envelopes_[axis]) return Status::kOutsideModel;
     c.axis = axis;
-    c.start = c.pose_kuka[axis];
+    c.start = models::to_kuka(axis, start[axis]);
     c.distance = models::to_kuka(axis, target[axis]) - c.start;
+    // In a synchronized motion the other axes move too, and this axis's limits
+    // with them (A1's inertia grows as A2 stretches the arm: the start pose's
+    // envelope let A1 run 14 % over its true jerk limit at the end). The envelope
+    // holds for the whole motion where it holds at every pose along it: the
+    // smallest of each peak over poses sampled along the path.
     Envelope e;
-    if (const Status st = envelopes_[axis]->predict(c, &e); st != Status::kOk) return st;
+    for (int k = 0; k < kPathSamples; ++k) {
+      const double f = static_cast<double>(k) / (kPathSamples - 1);
+      for (int other = 0; other < kAxes; ++other)
+        c.pose_kuka[other] = models::to_kuka(other, start[other] + f * (target[other] - start[other]));
+      Envelope at;
+      if (const Status st = envelopes_[axis]->predict(c, &at); st != Status::kOk) return st;
+      for (int t = 0; t < kEnvelopeTargets; ++t) e.peak[t] = k == 0 ? at.peak[t] : std::min(e.peak[t], at.peak[t]);
+    }
     const double scale = models::kuka_per_si(axis);
     const bool positive = c.distance > 0;
     lim.velocity = e.peak[kPeakVelocity] / scale;
