@@ -180,6 +180,9 @@ GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, 
   if (jobs_wanted < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(jobs_wanted));
   const models::RobotDescription robot = models::load_default_robot();
   const std::vector<GridJob> jobs = grid_jobs(dir, joints, seed, kind);
+  // All there (the cache of an earlier run): nothing to do, nothing to show.
+  if (std::all_of(jobs.begin(), jobs.end(), [](const GridJob& job) { return fs::exists(job.file); }))
+    return {jobs.size(), 0, 0.0};
   std::atomic<size_t> next{0}, done{0}, recorded{0};
   std::mutex report;
   std::string first_error;
