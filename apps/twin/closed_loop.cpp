@@ -264,14 +264,12 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
 
   const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
-  std::vector<double> measured_first = {start[axes[0]], start[axes[0]], start[axes[0]]};
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
     plan.step(&hold);
     const JointVector correction = wire_correction(start, hold);
     controller.cycle(correction);
     commands.push_back(hold);
-    measured_first.push_back(controller.measured_position()[axes[0]]);
     out.positions.push_back(controller.measured_position());
     out.time.push_back(controller.time());
     out.command.push_back(hold[axes[0]]);
@@ -283,7 +281,6 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   for (int k = 0; k < spec.settle_cycles + rsi.latency_cycles && !controller.stopped(); ++k) {
     controller.cycle(correction);
     commands.push_back(hold);
-    measured_first.push_back(controller.measured_position()[axes[0]]);
     out.positions.push_back(controller.measured_position());
   }
   const std::vector<double>& cycle_us = plan.cycle_us();
@@ -319,7 +316,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
         const double u = models::kuka_per_si(axis);
         const limiter::AxisLimits& l = lim.axis[axis];
         out.trace.push_back({(k - 2) * dt, models::to_kuka(axis, commands[k][axis]), v * u, a * u, j * u,
-                             models::to_kuka(axis, measured_first[k]), l.velocity * u, l.accel_pos * u,
+                             models::to_kuka(axis, out.positions[k - 3][axis]), l.velocity * u, l.accel_pos * u,
                              -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target[axis]),
                              static_cast<int>(k) == stop_row});
       }

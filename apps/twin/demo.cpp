@@ -286,12 +286,13 @@ nlohmann::json demo(const DemoOptions& o) {
          "motion (thesis figure 5-4)");
     return 0;
   });
+  const nlohmann::json in_process = closed_loop_json(run);
   nlohmann::json summary = {
       {"motion", {{"axis", "A1"}, {"pose", spec.motion.pose}, {"payload_kg", spec.motion.payload_kg}}},
       {"rsi", rsi_summary},
       {"robot", robot_summary},
-      {"in_process", closed_loop_json(run)},
-      {"identical_in_process", robot_summary["final_position"] == closed_loop_json(run)["final_position"]},
+      {"in_process", in_process},
+      {"identical_in_process", robot_summary["final_position"] == in_process["final_position"]},
       {"playbacks", playbacks},
       {"report", fs::absolute(dir / "index.html").lexically_normal().string()}};
   steps.run("the report (index.html)", [&] {

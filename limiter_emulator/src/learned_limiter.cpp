@@ -55,9 +55,13 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
     // envelope let A1 run 14 % over its true jerk limit at the end). The envelope
     // holds for the whole motion where it holds at every pose along it: the
     // smallest of each peak over poses sampled along the path.
+    bool others_move = false;
+    for (int other = 0; other < kAxes; ++other)
+      others_move = others_move || (other != axis && std::abs(target[other] - start[other]) >= 1e-12);
+    const int samples = others_move ? kPathSamples : 1;  // a single-axis motion has one pose
     Envelope e;
-    for (int k = 0; k < kPathSamples; ++k) {
-      const double f = static_cast<double>(k) / (kPathSamples - 1);
+    for (int k = 0; k < samples; ++k) {
+      const double f = samples > 1 ? static_cast<double>(k) / (samples - 1) : 0.0;
       for (int other = 0; other < kAxes; ++other)
         c.pose_kuka[other] = models::to_kuka(other, start[other] + f * (target[other] - start[other]));
       Envelope at;
