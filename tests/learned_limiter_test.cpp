@@ -187,7 +187,7 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeStaysUnderTheLimitsOffTheGri
 // the way. The envelope of the start pose alone let A1 run 14 % over its true jerk
 // limit at the end; the smallest over poses along the path holds.
 TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeHoldsForSynchronizedMotions) {
-  for (double payload : {6.0, 76.0})
+  for (double payload : {6.0, 76.0, 176.0})
     for (std::uint64_t seed = 1; seed <= 2; ++seed) {
       app::ClosedLoopSpec spec;
       spec.motion.joints = {0, 1};
@@ -204,6 +204,48 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeHoldsForSynchronizedMotions)
       EXPECT_LT(r.max_limit_ratio, 1.0) << r.max_limit;
       EXPECT_LE(r.time_ratio, 1.10);
     }
+}
+
+// The learned limits follow the pose along a synchronized motion as the
+// reference's do: A1's inertia grows as A2 stretches the arm (to a pose no
+// recording has), A2's gravity torque changes along its own travel.
+TEST_F(LearnedLimiter, TheLearnedLimitsFollowTheReferenceAlongASynchronizedMotion) {
+  const models::Payload p = models::barbell_payload(76);
+  sim::Twin twin(robot(), p);
+  limiter::ReferenceLimiter reference(twin.model(), robot());
+  limiter::LearnedLimiter learned(robot(), p, limiter::load_envelope_set(models_dir()));
+  sim::ExperimentSpec spec;
+  spec.joints = {0, 1};
+  spec.pose = "transp";
+  spec.target_kuka = {90, -60};
+  sim::JointVector start, target;
+  sim::validate(robot(), spec, &start, &target);
+  ASSERT_EQ(learned.begin_motion(start, target), limiter::Status::kOk);
+  limiter::Limits first, last;
+  constexpr int kPoints = 33;
+  for (int k = 0; k < kPoints; ++k) {
+    limiter::LimiterInput at;
+    for (int i = 0; i < models::kAxes; ++i) at.q[i] = start[i] + (target[i] - start[i]) * k / (kPoints - 1.0);
+    limiter::Limits ours, truth;
+    ASSERT_EQ(learned.limits(at, &ours), limiter::Status::kOk);
+    reference.limits(at, &truth);
+    for (int axis : {0, 1}) {
+      const limiter::AxisLimits &o = ours.axis[axis], &t = truth.axis[axis];
+      SCOPED_TRACE(std::string(models::axis_name(axis)) + " at point " + std::to_string(k));
+      // Under the reference but for the jerk's few %, which the planners' jerk
+      // margin (90 %) takes, and not far under it.
+      EXPECT_LE(o.accel_pos, 1.01 * t.accel_pos);
+      EXPECT_LE(o.accel_neg, 1.01 * t.accel_neg);
+      EXPECT_LE(o.jerk, 1.05 * t.jerk);
+      EXPECT_GE(o.accel_pos, 0.6 * t.accel_pos);
+      EXPECT_GE(o.accel_neg, 0.6 * t.accel_neg);
+      EXPECT_GE(o.jerk, 0.85 * t.jerk);
+    }
+    if (k == 0) first = ours;
+    last = ours;
+  }
+  EXPECT_LT(last.axis[0].jerk, 0.8 * first.axis[0].jerk);
+  EXPECT_NE(last.axis[1].accel_pos, first.axis[1].accel_pos);
 }
 
 TEST_F(LearnedLimiter, ChosenByName) {

@@ -1,4 +1,8 @@
-// twin model: the MJCF for a payload, and the reference Limiter's limits at a pose.
+// twin model: the MJCF for a payload, the reference Limiter's limits at a pose,
+// and what a Limiter (--limiter) allows for the motion against what the reference
+// allows along its path.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -6,8 +10,68 @@
 #include "twin/limiter/recording.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/sim/experiment.hpp"
 
 namespace twin::app {
+namespace {
+
+// Poses along the motion at which the reference is asked (start and target included).
+constexpr int kPathPoses = 17;
+
+nlohmann::json limits_json(const limiter::AxisLimits& l, int axis) {
+  const double k = models::kuka_per_si(axis);
+  return {{"v", l.velocity * k}, {"a_pos", l.accel_pos * k}, {"a_neg", l.accel_neg * k}, {"j", l.jerk * k}};
+}
+
+void print_limits(const char* label, const limiter::AxisLimits& l, int axis) {
+  const double k = models::kuka_per_si(axis);
+  std::printf("  %s %-28s v %8.2f  a+ %8.1f  a- %8.1f  j %9.0f\n", models::axis_name(axis), label, l.velocity * k,
+              l.accel_pos * k, l.accel_neg * k, l.jerk * k);
+}
+
+// The chosen Limiter's limits for the motion start -> target beside the
+// reference's smallest along the straight joint path: a learned Limiter above the
+// latter lets a planner that trusts it run into the monitor.
+nlohmann::json motion_limits(const std::string& spec, const mjModel* model, const models::RobotDescription& robot,
+                             const models::Payload& payload, const sim::JointVector& start,
+                             const sim::JointVector& target, limiter::ReferenceLimiter* reference, bool print) {
+  const std::unique_ptr<limiter::Limiter> chosen = sim::make_limiter(spec, model, robot, payload);
+  if (const limiter::Status st = chosen->begin_motion(start, target); st != limiter::Status::kOk)
+    throw std::runtime_error("--limiter " + spec + ": " + limiter::to_string(st) + " for this motion");
+  limiter::Limits smallest, allowed;
+  limiter::LimiterInput input;
+  for (int k = 0; k < kPathPoses; ++k) {
+    const double f = static_cast<double>(k) / (kPathPoses - 1);
+    for (int i = 0; i < models::kAxes; ++i) input.q[i] = start[i] + f * (target[i] - start[i]);
+    limiter::Limits at, ours;
+    reference->limits(input, &at);
+    if (const limiter::Status st = chosen->limits(input, &ours); st != limiter::Status::kOk)
+      throw std::runtime_error("--limiter " + spec + ": " + limiter::to_string(st) + " along the motion");
+    for (int i = 0; i < models::kAxes; ++i) {
+      limiter::AxisLimits& low = smallest.axis[i];
+      limiter::AxisLimits& mine = allowed.axis[i];
+      const auto take = [k](double* into, double value) { *into = k == 0 ? value : std::min(*into, value); };
+      take(&low.velocity, at.axis[i].velocity), take(&low.accel_pos, at.axis[i].accel_pos);
+      take(&low.accel_neg, at.axis[i].accel_neg), take(&low.jerk, at.axis[i].jerk);
+      take(&mine.velocity, ours.axis[i].velocity), take(&mine.accel_pos, ours.axis[i].accel_pos);
+      take(&mine.accel_neg, ours.axis[i].accel_neg), take(&mine.jerk, ours.axis[i].jerk);
+    }
+  }
+  if (print) std::printf("for the motion, %s against the reference's smallest along the path:\n", spec.c_str());
+  nlohmann::json axes = nlohmann::json::object();
+  for (int i = 0; i < models::kAxes; ++i) {
+    if (std::abs(target[i] - start[i]) < 1e-12) continue;
+    axes[models::axis_name(i)] = {{"limiter", limits_json(allowed.axis[i], i)},
+                                  {"reference_along_path", limits_json(smallest.axis[i], i)}};
+    if (print) {
+      print_limits(spec.c_str(), allowed.axis[i], i);
+      print_limits("reference, along the path", smallest.axis[i], i);
+    }
+  }
+  return axes;
+}
+
+}  // namespace
 
 void register_model(CLI::App& app) {
   auto* cmd = app.add_subcommand("model", "write the MJCF for a payload; print the reference limits at a pose");
@@ -41,16 +105,20 @@ void register_model(CLI::App& app) {
       for (int i = 0; i < models::kAxes; ++i) {
         const auto& l = limits.axis[i];
         const double k = models::kuka_per_si(i);
-        axes[models::axis_name(i)] = {{"v", l.velocity * k}, {"a_pos", l.accel_pos * k}, {"a_neg", l.accel_neg * k},
-                                      {"j", l.jerk * k}, {"inertia", reference.last_physics().inertia[i]},
-                                      {"gravity", reference.last_physics().gravity[i]}};
+        axes[models::axis_name(i)] = limits_json(l, i);
+        axes[models::axis_name(i)]["inertia"] = reference.last_physics().inertia[i];
+        axes[models::axis_name(i)]["gravity"] = reference.last_physics().gravity[i];
         if (!o->json)
           std::printf("  %s  v %8.2f  a+ %8.1f  a- %8.1f  j %9.0f   (M_ii %.1f, g %.0f)\n", models::axis_name(i),
                       l.velocity * k, l.accel_pos * k, l.accel_neg * k, l.jerk * k,
                       reference.last_physics().inertia[i], reference.last_physics().gravity[i]);
       }
+      const nlohmann::json motion =
+          motion_limits(o->motion.spec.limiter, model.get(), robot, payload, start, target, &reference, !o->json);
       if (o->json)
-        std::cout << nlohmann::json{{"status", limiter::to_string(st)}, {"limits", axes}, {"mjcf", o->mjcf}}.dump()
+        std::cout << nlohmann::json{{"status", limiter::to_string(st)}, {"limits", axes}, {"motion", motion},
+                                    {"mjcf", o->mjcf}}
+                         .dump()
                   << std::endl;
     });
   });

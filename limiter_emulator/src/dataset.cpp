@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -82,7 +84,7 @@ void make_features(const MotionContext& c, bool payload_transform, const AxisSta
   x[0] = c.payload_kg;
   x[1] = c.start;
   x[2] = c.distance;
-  x[3] = c.distance != 0 ? (q - c.start) / c.distance : 0.0;
+  x[kProgressFeature] = c.distance != 0 ? (q - c.start) / c.distance : 0.0;
   x[kStateFeature + 0] = v * n;
   x[kStateFeature + 1] = state.a * n;
   x[kStateFeature + 2] = state.j * n;
@@ -132,7 +134,24 @@ void Dataset::fold(int fold, int folds, std::vector<size_t>* train, std::vector<
 
 namespace {
 
-void add_motions(Dataset* d, const Recording& r, const std::string& file) {
+// One compiled model per tool the recordings carry (a grid has a dozen payloads).
+class DynamicsByTool {
+ public:
+  models::AxisDynamics* of(const RecordingMeta& meta) {
+    auto& dynamics = by_tool_[{meta.payload_kg, meta.disc_offset_m}];
+    if (!dynamics) {
+      static const models::RobotDescription robot = models::load_default_robot();
+      dynamics =
+          std::make_unique<models::AxisDynamics>(robot, models::barbell_payload(meta.payload_kg, meta.disc_offset_m));
+    }
+    return dynamics.get();
+  }
+
+ private:
+  std::map<std::pair<double, double>, std::unique_ptr<models::AxisDynamics>> by_tool_;
+};
+
+void add_motions(Dataset* d, const Recording& r, const std::string& file, DynamicsByTool* dynamics) {
   const int axis = d->axis;
   const DatasetOptions& o = d->options;
   const Derivatives p = derive(column(r, axis), r.meta.dt_s, o.derivation);
@@ -176,6 +195,8 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
     c.tool_com = r.meta.tool_com_m;
     c.speed = r.meta.speed_percent / 100.0;
     if (std::abs(c.distance) < 1e-3) continue;  // a wobble, not a motion
+    if (!fill_motion_dynamics(dynamics->of(r.meta), &c))
+      throw std::runtime_error(file + ": non-finite positions");
     motion.begin = d->x.size();
     const double factor = target_factor(c.payload_kg, c.distance, o.payload_transform);
     for (size_t s = first; s < last; ++s) {
@@ -192,6 +213,19 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file) {
 }
 
 }  // namespace
+
+bool fill_motion_dynamics(models::AxisDynamics* dynamics, MotionContext* c) {
+  models::JointVector q, inertia, gravity;
+  for (int i = 0; i < models::kAxes; ++i) q[i] = models::from_kuka(i, c->pose_kuka[i]);
+  for (int k = 0; k < MotionContext::kGravitySamples; ++k) {
+    // The inertia about an axis does not depend on its own position.
+    q[c->axis] = models::from_kuka(c->axis, c->start + c->distance * k / (MotionContext::kGravitySamples - 1));
+    if (!dynamics->at(q, &inertia, &gravity)) return false;
+    c->inertia = inertia[c->axis];
+    c->gravity[k] = gravity[c->axis];
+  }
+  return true;
+}
 
 Dataset build_dataset(const std::string& dir, int axis, const DatasetOptions& options) {
   return build_dataset(std::vector<std::string>{dir}, axis, options);
@@ -212,6 +246,7 @@ Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const Data
       << options.derivation.order << " cutoff " << options.derivation.cutoff_hz << " diff "
       << static_cast<int>(options.derivation.difference) << " moving " << options.moving_share << " test";
   for (double p : options.test_payloads) key << ' ' << p;
+  DynamicsByTool dynamics;
   for (const std::string& dir : dirs) {
     const fs::path folder = fs::path(dir) / models::axis_name(axis);
     std::vector<std::string> files;
@@ -226,7 +261,7 @@ Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const Data
       const Recording r = read_recording(file);
       check_recording(r, file, axis, options);
       key << '\n' << fs::path(file).filename().string() << ' ' << models::hash_text(read_bytes(file));
-      add_motions(&d, r, file);
+      add_motions(&d, r, file, &dynamics);
     }
   }
   d.hash = models::hash_text(key.str());

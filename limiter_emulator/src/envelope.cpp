@@ -14,11 +14,12 @@ namespace {
 
 using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
-// conservative factor graded by the distance to the nearest recorded pose.
-constexpr const char* kFormat = "twin-envelope-model 3";
+// conservative factor graded by the distance to the nearest recorded pose; 4: a
+// and j fitted as the torque they take.
+constexpr const char* kFormat = "twin-envelope-model 4";
 
-// a and j are fitted as 1 / peak (see the header).
-bool inverse(int target) { return target != kPeakVelocity; }
+// Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
+constexpr int kCreditSteps = 10;
 
 // Two motions closer than this (squared, in standardized geometry units) are the
 // same pose: the grid records each pose at many payloads, and encoder noise is far
@@ -64,6 +65,57 @@ bool dwells(const std::vector<double>& values, double peak, int target) {
 
 }  // namespace
 
+double EnvelopeModel::resisting(int target, const MotionDrive& drive) const {
+  const double g = drive.resist[target];
+  return g > 0 ? g : credit_[target] * g;
+}
+
+double EnvelopeModel::to_fitted(int target, double peak, const MotionDrive& drive) const {
+  return target == kPeakVelocity ? peak : peak * drive.inertia + resisting(target, drive);
+}
+
+double EnvelopeModel::to_peak(int target, double fitted, const MotionDrive& drive) const {
+  return target == kPeakVelocity ? fitted : (fitted - resisting(target, drive)) / drive.inertia;
+}
+
+namespace {
+
+// The holding torque at `progress` (0 = start, 1 = target) along the motion.
+double gravity_at(const MotionContext& c, double progress) {
+  const double at = std::clamp(progress, 0.0, 1.0) * (MotionContext::kGravitySamples - 1);
+  const int k = std::min(static_cast<int>(at), MotionContext::kGravitySamples - 2);
+  return c.gravity[k] + (at - k) * (c.gravity[k + 1] - c.gravity[k]);
+}
+
+MotionDrive drive_of(const MotionContext& c, double accel_resist, double brake_resist) {
+  MotionDrive d;
+  d.inertia = c.inertia / models::kuka_per_si(c.axis);  // N m per deg/s^2 (N per mm/s^2): peaks are in KUKA units
+  d.resist[kPeakAcceleration] = accel_resist;
+  d.resist[kPeakBraking] = brake_resist;
+  return d;
+}
+
+double towards_target(const MotionContext& c) { return c.distance >= 0 ? 1 : -1; }
+
+}  // namespace
+
+MotionDrive motion_drive(const MotionContext& c) {
+  // A limit the whole motion keeps is the one at its worst pose: gravity resists
+  // each acceleration most somewhere along the path (and the planner may brake
+  // anywhere).
+  double accel = -INFINITY, brake = -INFINITY;
+  for (double g : c.gravity) {
+    accel = std::max(accel, towards_target(c) * g);
+    brake = std::max(brake, -towards_target(c) * g);
+  }
+  return drive_of(c, accel, brake);
+}
+
+MotionDrive motion_drive_at_peaks(const MotionContext& c, double accel_progress, double brake_progress) {
+  return drive_of(c, towards_target(c) * gravity_at(c, accel_progress),
+                  -towards_target(c) * gravity_at(c, brake_progress));
+}
+
 const char* envelope_target_name(int target) {
   static const char* names[] = {"v", "a_accel", "a_brake", "j"};
   return target >= 0 && target < kEnvelopeTargets ? names[target] : "?";
@@ -103,10 +155,12 @@ EnvelopeData envelope_data(const Dataset& d) {
     }
     std::array<double, kEnvelopeTargets> peak{};
     std::array<bool, kEnvelopeTargets> plateau{};
+    std::array<size_t, kEnvelopeTargets> at{};  // the sample of the peak
     for (int t = 0; t < kEnvelopeTargets; ++t) {
       if (t == kPeakJerk) peak[t] = held_peak(series[t], kJerkHold);
       else
-        for (double value : series[t]) peak[t] = std::max(peak[t], value);
+        for (size_t k = 0; k < series[t].size(); ++k)
+          if (series[t][k] > peak[t]) peak[t] = series[t][k], at[t] = k;
       plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
     }
     EnvelopeFeatures x;
@@ -115,6 +169,9 @@ EnvelopeData envelope_data(const Dataset& d) {
     e.peaks.push_back(peak);
     e.plateau.push_back(plateau);
     e.test.push_back(m.test);
+    // Fitted where each peak was reached: what gravity took there.
+    e.drive.push_back(motion_drive_at_peaks(m.context, d.x[m.begin + at[kPeakAcceleration]][kProgressFeature],
+                                            d.x[m.begin + at[kPeakBraking]][kProgressFeature]));
   }
   return e;
 }
@@ -135,22 +192,26 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
       any_plateau[t] = any_plateau[t] || (!e.test[r] && e.plateau[r][t]);
       any_motion[t] = any_motion[t] || (!e.test[r] && e.peaks[r][t] > 0);
     }
+  std::vector<std::array<double, kEnvelopeTargets>> peaks;  // NaN where a peak is not learned from
   for (size_t r = 0; r < e.x.size(); ++r) {
     if (e.test[r]) continue;
-    std::array<double, kEnvelopeTargets> y;
+    if (!(e.drive[r].inertia > 0 && std::isfinite(e.drive[r].inertia)))
+      throw std::invalid_argument(std::string("envelope of ") + models::axis_name(d.axis) +
+                                  ": a training motion without a positive inertia");
+    std::array<double, kEnvelopeTargets> peak;
     for (int t = 0; t < kEnvelopeTargets; ++t) {
       const bool use = any_plateau[t] ? e.plateau[r][t] : e.peaks[r][t] > 0;
-      y[t] = use ? (inverse(t) ? 1.0 / e.peaks[r][t] : e.peaks[r][t]) : NAN;
+      peak[t] = use ? e.peaks[r][t] : NAN;
     }
     m.x_.push_back(e.x[r]);
-    m.y_.push_back(y);
+    m.drive_.push_back(e.drive[r]);
+    peaks.push_back(peak);
   }
   for (int t = 0; t < kEnvelopeTargets; ++t)
     if (!any_motion[t])
       throw std::invalid_argument(std::string("envelope of ") + models::axis_name(d.axis) +
                                   ": no training motion reaches a peak " + envelope_target_name(t));
   m.scale_.fill(1);
-  m.factor_.fill(1);
   for (int f = 1; f < kEnvelopeFeatures; ++f) {
     double mean = 0, var = 0;
     for (const auto& x : m.x_) mean += x[f] / m.x_.size();
@@ -159,6 +220,37 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
     // same pose, and noise-sized spreads would otherwise set the distance scale.
     m.scale_[f] = std::max(1.0, std::sqrt(var));
   }
+  // The share of gravity's help the Limiter credits is not known (the reference
+  // takes half, a real KR C4 its own): the one whose fit extrapolates best across
+  // the recorded poses (the largest worst leave-one-pose-out factor) is taken.
+  m.y_.resize(peaks.size());
+  const auto fit = [&](double credit) {
+    m.credit_ = {1, credit, credit, 1};
+    for (size_t r = 0; r < peaks.size(); ++r)
+      for (int t = 0; t < kEnvelopeTargets; ++t)
+        m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
+    m.calibrate();
+  };
+  std::array<double, kEnvelopeTargets> best_credit{1, 1, 1, 1}, best_worst{-1, -1, -1, -1};
+  for (int step = 0; step <= kCreditSteps; ++step) {
+    const double credit = static_cast<double>(step) / kCreditSteps;
+    fit(credit);
+    for (int t : {kPeakAcceleration, kPeakBraking}) {
+      const auto& steps = m.geometry_steps_[t];
+      const double worst = steps.empty() ? m.factor_[t] : steps.back().second;
+      if (worst > best_worst[t] + 1e-12) best_worst[t] = worst, best_credit[t] = credit;
+    }
+  }
+  // Both accelerations share one fit per credit; each keeps its own best.
+  m.credit_ = best_credit;
+  for (size_t r = 0; r < peaks.size(); ++r)
+    for (int t = 0; t < kEnvelopeTargets; ++t)
+      m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
+  m.calibrate();
+  return m;
+}
+
+void EnvelopeModel::calibrate() {
   // Conservative: each peak is scaled by the smallest truth / prediction over the
   // training motions, each predicted without itself (leave-one-out), capped at 1.
   // A planner that trusts the envelope then stays under the peaks it has seen.
@@ -167,42 +259,46 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
   // from the nearest recorded pose. Where only one pose knows a peak nothing is left
   // to predict it from, and a dataset of a single pose gives no steps at all (its
   // predictions keep the leave-one-out factor).
+  factor_.fill(1);
+  for (auto& steps : geometry_steps_) steps.clear();
   std::array<std::vector<std::pair<double, double>>, kEnvelopeTargets> raw;
-  for (size_t r = 0; r < m.x_.size(); ++r) {
+  for (size_t r = 0; r < x_.size(); ++r) {
     Envelope loo, lpo;
     std::array<double, kEnvelopeTargets> nearest;
-    const bool have_loo = m.predict_raw(m.x_[r], r, 0, &loo) == Status::kOk;
-    const bool have_lpo = m.predict_raw(m.x_[r], r, kSameGeometry2, &lpo, &nearest) == Status::kOk;
+    const bool have_loo = predict_raw(x_[r], drive_[r], r, 0, &loo) == Status::kOk;
+    const bool have_lpo = predict_raw(x_[r], drive_[r], r, kSameGeometry2, &lpo, &nearest) == Status::kOk;
     for (int t = 0; t < kEnvelopeTargets; ++t) {
-      if (std::isnan(m.y_[r][t])) continue;
-      const double truth = inverse(t) ? 1.0 / m.y_[r][t] : m.y_[r][t];
-      if (have_loo) m.factor_[t] = std::min(m.factor_[t], truth / loo.peak[t]);
+      if (std::isnan(y_[r][t])) continue;
+      const double truth = to_peak(t, y_[r][t], drive_[r]);
+      if (have_loo) factor_[t] = std::min(factor_[t], truth / loo.peak[t]);
       if (have_lpo) raw[t].push_back({nearest[t], truth / lpo.peak[t]});
     }
   }
   for (int t = 0; t < kEnvelopeTargets; ++t) {
     std::sort(raw[t].begin(), raw[t].end());
-    double worst = m.factor_[t];
+    double worst = factor_[t];
     for (const auto& [d2, ratio] : raw[t]) {
       if (ratio >= worst) continue;  // only where the running worst gets worse
       worst = ratio;
       // Motions at the same distance (the two directions of a recording, the
       // payloads of a pose) make one step, at the worst of them.
-      auto& steps = m.geometry_steps_[t];
+      auto& steps = geometry_steps_[t];
       if (!steps.empty() && d2 - steps.back().first <= kSameGeometry2) steps.back().second = worst;
       else steps.push_back({d2, worst});
     }
   }
-  return m;
 }
 
-Status EnvelopeModel::predict(const MotionContext& context, Envelope* out) const {
+Status EnvelopeModel::predict(const MotionContext& context, Envelope* out, double progress) const {
   EnvelopeFeatures x;
   make_envelope_features(context, &x);
   for (double value : x)
     if (!std::isfinite(value)) return Status::kInvalidInput;
+  if (!(context.inertia > 0 && std::isfinite(context.inertia))) return Status::kInvalidInput;
   std::array<double, kEnvelopeTargets> nearest_d2;
-  const Status st = predict_raw(x, x_.size(), 0, out, &nearest_d2);
+  const MotionDrive drive =
+      std::isnan(progress) ? motion_drive(context) : motion_drive_at_peaks(context, progress, progress);
+  const Status st = predict_raw(x, drive, x_.size(), 0, out, &nearest_d2);
   if (st != Status::kOk) return st;
   for (int t = 0; t < kEnvelopeTargets; ++t) out->peak[t] *= geometry_factor(t, nearest_d2[t]);
   return Status::kOk;
@@ -223,7 +319,8 @@ double EnvelopeModel::geometry_factor(int target, double d2) const {
   return factor;
 }
 
-Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, double exclude_d2, Envelope* out,
+Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, const MotionDrive& drive, size_t excluded, double exclude_d2,
+                                  Envelope* out,
                                   std::array<double, kEnvelopeTargets>* nearest_d2) const {
   // Kernel weights on the geometry, relative to the nearest motion so that a pose
   // far from all of them still gets its nearest neighbours' fit.
@@ -239,9 +336,16 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, do
   const double p = x[0] / 100;  // payload in units of 100 kg
   for (int t = 0; t < kEnvelopeTargets; ++t) {
     // Nearest among the motions that know this peak (not all dwell at every one).
-    double nearest = INFINITY;
+    // As a torque, a fit carries past where the recordings went, which is right
+    // while the drive's torque is what limits; where a cap limits (the Limiter's
+    // own, or the velocity) it is not, so no peak is predicted above the largest
+    // one recorded.
+    double nearest = INFINITY, largest = 0;
     for (size_t r = 0; r < x_.size(); ++r)
-      if (!std::isnan(y_[r][t])) nearest = std::min(nearest, d2[r]);
+      if (!std::isnan(y_[r][t]) && std::isfinite(d2[r])) {
+        nearest = std::min(nearest, d2[r]);
+        largest = std::max(largest, to_peak(t, y_[r][t], drive_[r]));
+      }
     if (!std::isfinite(nearest)) return Status::kOutsideModel;
     if (nearest_d2) (*nearest_d2)[t] = nearest;
     // Weighted least squares of y on (1, m, m^2). The degree is at most what the
@@ -272,13 +376,16 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, size_t excluded, do
       c.head(terms) = normal.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
       y = c(0) + c(1) * p + c(2) * p * p;
     }
-    if (!(y > 0) || !std::isfinite(y)) return Status::kOutsideModel;
-    out->peak[t] = inverse(t) ? 1.0 / y : y;
+    const double peak = to_peak(t, y, drive);
+    if (!(y > 0 && peak > 0) || !std::isfinite(peak)) return Status::kOutsideModel;
+    out->peak[t] = std::min(largest, peak);
   }
   return Status::kOk;
 }
 
 void EnvelopeModel::save(const std::string& path) const {
+  json drive = json::array();  // per motion: inertia, then the resisting torque per peak
+  for (const MotionDrive& d : drive_) drive.push_back({d.inertia, d.resist[0], d.resist[1], d.resist[2], d.resist[3]});
   json y = json::array();
   for (const auto& row : y_) {
     json r = json::array();
@@ -295,6 +402,8 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"conservative_factor", factor_},
                     {"geometry_steps", geometry_steps_},
                     {"x", x_},
+                    {"drive", drive},
+                    {"gravity_credit", credit_},
                     {"y", y}};
   write_file_atomically(path, doc.dump() + "\n");
 }
@@ -327,13 +436,24 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
         if (!(d2 >= 0 && f > 0 && f <= 1))
           throw std::runtime_error(path + ": geometry_steps: expected [d2 >= 0, 0 < factor <= 1] pairs");
     m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
+    m.credit_ = doc.at("gravity_credit").get<std::array<double, kEnvelopeTargets>>();
+    for (double c : m.credit_)
+      if (!(c >= 0 && c <= 1)) throw std::runtime_error(path + ": gravity_credit: expected 0 <= credit <= 1");
+    for (const auto& row : doc.at("drive").get<std::vector<std::array<double, 1 + kEnvelopeTargets>>>()) {
+      if (!(row[0] > 0)) throw std::runtime_error(path + ": drive: expected an inertia > 0 first per motion");
+      MotionDrive d;
+      d.inertia = row[0];
+      for (int t = 0; t < kEnvelopeTargets; ++t) d.resist[t] = row[1 + t];
+      m.drive_.push_back(d);
+    }
     for (const json& row : doc.at("y")) {
       if (!row.is_array() || row.size() != kEnvelopeTargets) throw std::runtime_error(path + ": y: expected 4 per motion");
       std::array<double, kEnvelopeTargets> y;
       for (int t = 0; t < kEnvelopeTargets; ++t) y[t] = row[t].is_null() ? NAN : row[t].get<double>();
       m.y_.push_back(y);
     }
-    if (m.x_.size() != m.y_.size() || m.x_.empty()) throw std::runtime_error(path + ": x and y: expected one row per motion");
+    if (m.x_.size() != m.y_.size() || m.x_.size() != m.drive_.size() || m.x_.empty())
+      throw std::runtime_error(path + ": x, drive and y: expected one row per motion");
     if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
     for (double s : m.scale_)
       if (!(s > 0)) throw std::runtime_error(path + ": scale: expected positive feature scales");

@@ -9,8 +9,6 @@ namespace twin::limiter {
 namespace fs = std::filesystem;
 
 namespace {
-// Poses along a motion at which the envelope is asked (start and target included).
-constexpr int kPathSamples = 9;
 }  // namespace
 
 EnvelopeSet load_envelope_set(const std::string& dir) {
@@ -30,7 +28,7 @@ EnvelopeSet load_envelope_set(const std::string& dir) {
 
 LearnedLimiter::LearnedLimiter(const models::RobotDescription& robot, const models::Payload& payload,
                                EnvelopeSet envelopes)
-    : payload_(payload), envelopes_(std::move(envelopes)) {
+    : payload_(payload), envelopes_(std::move(envelopes)), dynamics_(robot, payload) {
   for (int axis = 0; axis < kAxes; ++axis) rated_velocity_[axis] = robot.axes[axis].rated_velocity;
 }
 
@@ -38,42 +36,43 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
   planned_ = false;
   for (int i = 0; i < kAxes; ++i)
     if (!std::isfinite(start[i]) || !std::isfinite(target[i])) return Status::kInvalidInput;
+  start_ = start;
+  path_length2_ = 0;
+  for (int i = 0; i < kAxes; ++i) {
+    delta_[i] = target[i] - start[i];
+    path_length2_ += delta_[i] * delta_[i];
+  }
   MotionContext c;
   c.payload_kg = payload_.mass;
   c.tool_inertia = payload_.thesis_inertia;
   c.tool_com = payload_.com;
   for (int axis = 0; axis < kAxes; ++axis) {
-    AxisLimits& lim = limits_.axis[axis];
-    lim = {rated_velocity_[axis], 0, 0, 0};
-    if (std::abs(target[axis] - start[axis]) < 1e-12) continue;
-    if (!envelopes_[axis]) return Status::kOutsideModel;
+    const bool moving = std::abs(delta_[axis]) >= 1e-12;
+    if (moving && !envelopes_[axis]) return Status::kOutsideModel;
     c.axis = axis;
     c.start = models::to_kuka(axis, start[axis]);
     c.distance = models::to_kuka(axis, target[axis]) - c.start;
-    // In a synchronized motion the other axes move too, and this axis's limits
-    // with them (A1's inertia grows as A2 stretches the arm: the start pose's
-    // envelope let A1 run 14 % over its true jerk limit at the end). The envelope
-    // holds for the whole motion where it holds at every pose along it: the
-    // smallest of each peak over poses sampled along the path.
-    bool others_move = false;
-    for (int other = 0; other < kAxes; ++other)
-      others_move = others_move || (other != axis && std::abs(target[other] - start[other]) >= 1e-12);
-    const int samples = others_move ? kPathSamples : 1;  // a single-axis motion has one pose
-    Envelope e;
-    for (int k = 0; k < samples; ++k) {
-      const double f = samples > 1 ? static_cast<double>(k) / (samples - 1) : 0.0;
+    // The limits at poses along the path: in a synchronized motion the other
+    // axes move too, and this axis's inertia with them (A1's grows as A2
+    // stretches the arm: the start pose's envelope let A1 run 14 % over its true
+    // jerk limit at the end), and gravity changes along every motion of A2, A3, A5.
+    for (int k = 0; k < kPathSamples; ++k) {
+      AxisLimits& lim = table_[k].axis[axis];
+      lim = {rated_velocity_[axis], 0, 0, 0};
+      if (!moving) continue;
+      const double f = static_cast<double>(k) / (kPathSamples - 1);
       for (int other = 0; other < kAxes; ++other)
-        c.pose_kuka[other] = models::to_kuka(other, start[other] + f * (target[other] - start[other]));
-      Envelope at;
-      if (const Status st = envelopes_[axis]->predict(c, &at); st != Status::kOk) return st;
-      for (int t = 0; t < kEnvelopeTargets; ++t) e.peak[t] = k == 0 ? at.peak[t] : std::min(e.peak[t], at.peak[t]);
+        c.pose_kuka[other] = models::to_kuka(other, start[other] + f * delta_[other]);
+      if (!fill_motion_dynamics(&dynamics_, &c)) return Status::kInvalidInput;
+      Envelope e;
+      if (const Status st = envelopes_[axis]->predict(c, &e, f); st != Status::kOk) return st;
+      const double scale = models::kuka_per_si(axis);
+      const bool positive = c.distance > 0;
+      lim.velocity = e.peak[kPeakVelocity] / scale;
+      lim.accel_pos = e.peak[positive ? kPeakAcceleration : kPeakBraking] / scale;
+      lim.accel_neg = e.peak[positive ? kPeakBraking : kPeakAcceleration] / scale;
+      lim.jerk = e.peak[kPeakJerk] / scale;
     }
-    const double scale = models::kuka_per_si(axis);
-    const bool positive = c.distance > 0;
-    lim.velocity = e.peak[kPeakVelocity] / scale;
-    lim.accel_pos = e.peak[positive ? kPeakAcceleration : kPeakBraking] / scale;
-    lim.accel_neg = e.peak[positive ? kPeakBraking : kPeakAcceleration] / scale;
-    lim.jerk = e.peak[kPeakJerk] / scale;
   }
   planned_ = true;
   return Status::kOk;
@@ -81,9 +80,20 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
 
 Status LearnedLimiter::limits(const LimiterInput& state, Limits* out) {
   if (!planned_) return Status::kOutsideModel;
-  for (double q : state.q)
-    if (!std::isfinite(q)) return Status::kInvalidInput;
-  *out = limits_;
+  double along = 0;
+  for (int i = 0; i < kAxes; ++i) {
+    if (!std::isfinite(state.q[i])) return Status::kInvalidInput;
+    along += (state.q[i] - start_[i]) * delta_[i];
+  }
+  // The state's place along the motion (projected; off it, the nearest end), and
+  // the smaller of the two samples either side: between them nothing is known better.
+  const double s = path_length2_ > 0 ? std::clamp(along / path_length2_, 0.0, 1.0) : 0.0;
+  const int k = std::min(static_cast<int>(s * (kPathSamples - 1)), kPathSamples - 2);
+  for (int i = 0; i < kAxes; ++i) {
+    const AxisLimits &a = table_[k].axis[i], &b = table_[k + 1].axis[i];
+    out->axis[i] = {std::min(a.velocity, b.velocity), std::min(a.accel_pos, b.accel_pos),
+                    std::min(a.accel_neg, b.accel_neg), std::min(a.jerk, b.jerk)};
+  }
   return Status::kOk;
 }
 

@@ -20,38 +20,20 @@ bool ReferenceLimiter::Options::IsValid(std::string* why) const {
 
 ReferenceLimiter::ReferenceLimiter(const mjModel* model, const models::RobotDescription& robot,
                                    Options options)
-    : model_(model), robot_(robot), options_(options) {
+    : dynamics_(model != nullptr ? model : throw std::invalid_argument("reference limiter: no model"), robot),
+      robot_(robot),
+      options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("reference limiter: " + why);
-  if (model_ == nullptr) throw std::invalid_argument("reference limiter: no model");
-  map_ = models::AxisMap::of(model_);
-  data_.reset(mj_makeData(model_));
 }
 
 Status ReferenceLimiter::limits(const LimiterInput& state, Limits* out) {
   if (out == nullptr) return Status::kInvalidInput;
-  mjData* d = data_.get();
-  for (int i = 0; i < kAxes; ++i) {
-    if (!std::isfinite(state.q[i])) return Status::kInvalidInput;
-    d->qpos[map_.qpos[i]] = state.q[i];
-  }
-  // Gravity torque is the bias force at rest: zero velocity, then RNE without
-  // acceleration. mj_crb adds the armature to the inertia's diagonal.
-  mju_zero(d->qvel, model_->nv);
-  mj_kinematics(model_, d);
-  mj_comPos(model_, d);
-  mj_crb(model_, d);
-  mj_comVel(model_, d);
-  mj_rne(model_, d, 0, d->qfrc_bias);
-
+  if (!dynamics_.at(state.q, &physics_.inertia, &physics_.gravity)) return Status::kInvalidInput;
   Status status = Status::kOk;
   for (int i = 0; i < kAxes; ++i) {
-    const int dof = map_.dof[i];
-    const double inertia = d->qM[model_->dof_Madr[dof]];
-    double gravity = d->qfrc_bias[dof];
-    if (i == 1) gravity -= models::counterbalance_torque(robot_.drives, state.q[i]);
-    physics_.inertia[i] = inertia;
-    physics_.gravity[i] = gravity;
+    const double inertia = physics_.inertia[i];
+    const double gravity = physics_.gravity[i];
 
     const models::AxisData& axis = robot_.axes[i];
     const double budget = options_.effort_share * axis.effort;

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "twin/limiter/derivation.hpp"
+#include "twin/models/dynamics.hpp"
 #include "twin/models/robot.hpp"
 
 namespace twin::limiter {
@@ -37,6 +38,7 @@ const char* quantity_name(int quantity);  // "v", "a", "j"
 // one sample earlier, whose trend the next jerk continues; and the program's
 // speed level (1 = 100 %), constant on the thesis's grid.
 constexpr int kFeatures = 23;
+constexpr int kProgressFeature = 3;  // (q - start) / distance
 constexpr int kStateFeature = 4;  // index of v; a and j follow
 using FeatureVector = std::array<double, kFeatures>;
 // The names for a dataset of `axis` (e.g. "q_A2" for the other axes).
@@ -57,7 +59,18 @@ struct MotionContext {
   Eigen::Vector3d tool_inertia = Eigen::Vector3d::Zero();
   Eigen::Vector3d tool_com = Eigen::Vector3d::Zero();
   double speed = 1;  // the program's speed level, fraction
+  // What the moving axis's drive works against (models::AxisDynamics, SI) with
+  // the others at pose_kuka and the payload: its inertia, and its holding torque
+  // at kGravitySamples positions evenly from start to target
+  // (fill_motion_dynamics). The envelope carries its a and j peaks across poses
+  // by them.
+  static constexpr int kGravitySamples = 9;
+  double inertia = 0;
+  std::array<double, kGravitySamples> gravity{};
 };
+
+// Fills the two above from the rest of `context`; false for non-finite positions.
+bool fill_motion_dynamics(models::AxisDynamics* dynamics, MotionContext* context);
 
 // The moving axis's state at sample k (KUKA units), and its jerk at k - 1.
 struct AxisState {

@@ -15,12 +15,20 @@
 // motions are weighted by how close their geometry is (start, distance, the
 // other axes; Gaussian kernel on standardized values), and each peak is fitted
 // as a quadratic in the payload mass by weighted least squares. Physics shapes
-// it: drives limit torque, and torque / inertia bounds a and j, with the inertia
-// about an axis affine in the payload mass at a given pose, so a and j are
-// fitted as 1 / peak (gravity's share on A2, A3, A5 bends that; the quadratic
-// term takes it). Velocity is fitted as it is. A peak is learned only from
-// motions that dwell at it (a plateau): a short motion that never reaches its
-// velocity limit says nothing about it. The tool enters through its mass only.
+// it: the Limiter caps torque, so a and j are fitted as the torque they take,
+// peak * inertia (+ the gravity torque that resisted the acceleration where it
+// peaked), with the inertia and gravity of the twin's rigid-body model at the
+// motion's pose and payload (models::AxisDynamics). Carried to a pose no
+// recording has, that torque gives the limit there: A1's inertia doubles as A2
+// and A3 stretch the arm, and the positions alone, from four recorded poses,
+// over-predicted its jerk by 12 % there. The share of gravity's help the Limiter
+// credits is learned (the one that extrapolates best leave-one-pose-out); no
+// peak is predicted above the largest recorded (where a cap, not the torque,
+// limits). For a limit the whole motion keeps, gravity is taken where it resists
+// most along the path; LearnedLimiter asks per pose. Velocity is fitted as it
+// is. A peak is learned only from motions that dwell at it (a plateau): a short
+// motion that never reaches its velocity limit says nothing about it. The tool
+// enters through its mass and the rigid-body model.
 // The jerk peak is the largest level held for 20 ms (the recorded jerk rings past
 // the limit for a few samples where a jerk phase ends; see envelope.cpp).
 // Each peak is finally scaled down by its leave-one-out worst case (see
@@ -43,11 +51,12 @@
 // (geometry_factor). On a recorded pose that is the leave-one-out factor; the
 // further a motion is from every recorded pose, the larger the extrapolation
 // errors it is covered for. It costs time off the grid (safe-brake's time ratio
-// to the controller's PTP on random mid-range motions: mean 1.040, up to 1.27)
+// to the controller's PTP on random mid-range motions: mean 1.024, up to 1.11)
 // and nothing on it.
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -66,6 +75,18 @@ using EnvelopeFeatures = std::array<double, kEnvelopeFeatures>;
 std::vector<std::string> envelope_feature_names(int axis);
 void make_envelope_features(const MotionContext& context, EnvelopeFeatures* out);
 
+// What the drive works against for each peak: the inertia it moves, and per peak
+// the holding torque that resists it (N m, N), none for v and j.
+struct MotionDrive {
+  double inertia = 0;  // per KUKA unit: N m / (deg/s^2), N / (mm/s^2) for E1
+  std::array<double, kEnvelopeTargets> resist{};
+};
+// For a limit the whole motion keeps: the most resisting torque along the path.
+MotionDrive motion_drive(const MotionContext& context);
+// For a recorded peak: the torque where it was reached (progress 0..1 from the
+// start to the target).
+MotionDrive motion_drive_at_peaks(const MotionContext& context, double accel_progress, double brake_progress);
+
 // One row per motion of a dataset; the peaks in the direction of motion (>= 0),
 // and whether the profile dwells at each (the rows a peak is learned from).
 struct EnvelopeData {
@@ -73,6 +94,7 @@ struct EnvelopeData {
   std::vector<std::array<double, kEnvelopeTargets>> peaks;
   std::vector<std::array<bool, kEnvelopeTargets>> plateau;
   std::vector<bool> test;
+  std::vector<MotionDrive> drive;
 };
 EnvelopeData envelope_data(const Dataset& dataset);
 
@@ -90,8 +112,11 @@ class EnvelopeModel {
   static EnvelopeModel load(const std::string& path, int expected_axis = -1);
   void save(const std::string& path) const;
 
-  // kInvalidInput for non-finite features; kOutsideModel when a peak comes out <= 0.
-  Status predict(const MotionContext& context, Envelope* out) const;
+  // The limits that hold over the whole motion, or with `progress` (0 = start,
+  // 1 = target) those at that point of it (gravity as it is there).
+  // kInvalidInput for non-finite features or a context without a positive
+  // inertia (fill_motion_dynamics); kOutsideModel when a peak comes out <= 0.
+  Status predict(const MotionContext& context, Envelope* out, double progress = NAN) const;
 
   int axis() const { return axis_; }
   const std::string& dataset_hash() const { return dataset_hash_; }
@@ -104,11 +129,20 @@ class EnvelopeModel {
   double geometry_factor(int target, double d2) const;
 
  private:
+  // From x_, y_, drive_: factor_ and geometry_steps_.
+  void calibrate();
+  // The torque resisting a peak as the fit counts it, and the fitted value of a
+  // peak and back.
+  double resisting(int target, const MotionDrive& drive) const;
+  double to_fitted(int target, double peak, const MotionDrive& drive) const;
+  double to_peak(int target, double fitted, const MotionDrive& drive) const;
+
   // The fit without the training motion `excluded` (x_.size() = none), nor any
   // within `exclude_d2` of x (squared standardized geometry distance; 0 = none),
   // unscaled. `nearest_d2`, if given, receives per peak the squared distance to the
   // nearest training motion that knows it.
-  Status predict_raw(const EnvelopeFeatures& x, size_t excluded, double exclude_d2, Envelope* out,
+  Status predict_raw(const EnvelopeFeatures& x, const MotionDrive& drive, size_t excluded, double exclude_d2,
+                     Envelope* out,
                      std::array<double, kEnvelopeTargets>* nearest_d2 = nullptr) const;
 
   int axis_ = 0;
@@ -120,9 +154,13 @@ class EnvelopeModel {
   // truth / prediction at that distance or nearer), ascending in d2, the factor
   // non-increasing.
   std::array<std::vector<std::pair<double, double>>, kEnvelopeTargets> geometry_steps_;
-  // The training motions: features, and per target the fitted value (peak or
-  // 1 / peak), NaN where the motion did not dwell at that peak.
+  // The training motions: features, drive, and per target the fitted value (v,
+  // or the torque peak * inertia + resisting torque for a and j), NaN where the
+  // motion did not dwell at that peak.
   std::vector<EnvelopeFeatures> x_;
+  std::vector<MotionDrive> drive_;
+  // Per peak, the share of a helping (negative) resisting torque the fit counts.
+  std::array<double, kEnvelopeTargets> credit_{{1, 1, 1, 1}};
   std::vector<std::array<double, kEnvelopeTargets>> y_;
 };
 

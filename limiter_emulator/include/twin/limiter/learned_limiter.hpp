@@ -1,16 +1,16 @@
 // A Limiter learned from recordings: how the twin replays a real cell.
 //
 // When a motion is programmed (begin_motion), each moving axis's learned envelope
-// (envelope.hpp) gives its limits for the whole motion: the peak |v|, the peak
-// acceleration towards the target and the peak braking deceleration (mapped to
-// the axis's + and - directions), and the peak |j| of the 100 % profile the
-// recordings showed for such a motion. A PTP planned under them runs that profile.
-// An axis the motion does not move is held: its rated velocity, and no
-// acceleration or jerk.
+// (envelope.hpp) gives its limits at poses along the motion: the peak |v|, the
+// peak acceleration towards the target and the peak braking deceleration (mapped
+// to the axis's + and - directions), and the peak |j| of the 100 % profile the
+// recordings showed for such a motion, carried to each pose by the inertia and
+// gravity there. A PTP planned under them runs that profile. An axis the motion
+// does not move is held: its rated velocity, and no acceleration or jerk.
 //
 // The envelope of each axis was learned from single-axis motions; in a
-// synchronized motion each axis gets the envelope of moving alone from the same
-// start pose.
+// synchronized motion each axis gets, at each pose along the path, its envelope
+// for moving alone with the other axes standing there.
 #pragma once
 
 #include <array>
@@ -19,6 +19,7 @@
 
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/limiter.hpp"
+#include "twin/models/dynamics.hpp"
 
 namespace twin::limiter {
 
@@ -36,7 +37,8 @@ class LearnedLimiter final : public Limiter {
   // kOutsideModel when a moving axis has no envelope or its envelope is not
   // positive there; kInvalidInput for non-finite positions.
   Status begin_motion(const JointVector& start, const JointVector& target) override;
-  // The limits of the programmed motion; kOutsideModel before one is programmed.
+  // The limits of the programmed motion where `state` is along it (projected);
+  // kOutsideModel before one is programmed. Allocates nothing.
   Status limits(const LimiterInput& state, Limits* out) override;
   const char* name() const override { return "learned"; }
 
@@ -44,7 +46,13 @@ class LearnedLimiter final : public Limiter {
   JointVector rated_velocity_{};
   models::Payload payload_;
   EnvelopeSet envelopes_;
-  Limits limits_{};
+  models::AxisDynamics dynamics_;
+  // The programmed motion, and its limits at kPathSamples poses evenly along it
+  // (start and target included).
+  static constexpr int kPathSamples = 17;
+  JointVector start_{}, delta_{};
+  double path_length2_ = 0;
+  std::array<Limits, kPathSamples> table_{};
   bool planned_ = false;
 };
 

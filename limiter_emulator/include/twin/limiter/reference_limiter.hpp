@@ -17,6 +17,7 @@
 #include <string>
 
 #include "twin/limiter/limiter.hpp"
+#include "twin/models/dynamics.hpp"
 
 namespace twin::limiter {
 
@@ -46,9 +47,7 @@ class ReferenceLimiter final : public Limiter {
   const Physics& last_physics() const { return physics_; }
 
  private:
-  const mjModel* model_;
-  models::DataPtr data_;
-  models::AxisMap map_;
+  models::AxisDynamics dynamics_;
   models::RobotDescription robot_;
   Options options_;
   Physics physics_;
