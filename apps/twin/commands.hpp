@@ -116,6 +116,7 @@ struct LearningOptions {
   std::string joints = "A1,A2,A3,A4,A5,A6,E1";
   std::string models = "linear,rf,xgb,xgb_conservative";
   limiter::TrainingOptions training;
+  limiter::EnvelopeOptions envelope;
   bool no_transform = false;
 
   // The recordings folders (recording the default grid where files are missing).

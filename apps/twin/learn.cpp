@@ -44,6 +44,11 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--models", o->models, "linear, rf, xgb, xgb_conservative (a list)")->capture_default_str();
   cmd->add_option("--alpha", o->training.alpha, "alpha of the conservative objective, eq. 3-3")->capture_default_str();
   cmd->add_option("--gamma", o->training.gamma, "gamma of the conservative objective, eq. 3-3")->capture_default_str();
+  cmd->add_option("--envelope-alpha", o->envelope.alpha,
+                  "alpha of eq. 3-3 in the envelope's fit of each peak (0 = least squares)")
+      ->capture_default_str();
+  cmd->add_option("--envelope-gamma", o->envelope.gamma, "gamma of eq. 3-3 in the envelope's fit")
+      ->capture_default_str();
   cmd->add_option("--rounds", o->training.xgb_rounds, "boosting rounds (xgb, xgb_conservative)")->capture_default_str();
   cmd->add_option("--calibrate-share", o->training.calibrate_share,
                   "xgb_conservative: share of cross-validated predictions made conservative by a margin (0 = off)")
@@ -101,7 +106,7 @@ std::unique_ptr<limiter::BoundsPredictor> LearningOptions::fresh_model(limiter::
 std::string LearningOptions::save_envelope(const limiter::Dataset& dataset) const {
   const std::string path = limiter::envelope_path(model, dataset.axis);
   fs::create_directories(fs::path(path).parent_path());
-  limiter::EnvelopeModel::train(dataset).save(path);
+  limiter::EnvelopeModel::train(dataset, envelope).save(path);
   return path;
 }
 

@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 #include "twin/limiter/recording.hpp"
+#include "twin/limiter/training.hpp"
 
 namespace twin::limiter {
 namespace {
@@ -15,8 +16,8 @@ namespace {
 using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
 // conservative factor graded by the distance to the nearest recorded pose; 4: a
-// and j fitted as the torque they take.
-constexpr const char* kFormat = "twin-envelope-model 4";
+// and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3).
+constexpr const char* kFormat = "twin-envelope-model 5";
 
 // Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
 constexpr int kCreditSteps = 10;
@@ -176,13 +177,48 @@ EnvelopeData envelope_data(const Dataset& d) {
   return e;
 }
 
-EnvelopeModel EnvelopeModel::train(const Dataset& d, double bandwidth) {
-  if (!(bandwidth > 0)) throw std::invalid_argument("envelope: bandwidth must be > 0");
+bool EnvelopeOptions::IsValid(std::string* why) const {
+  const auto fail = [why](const std::string& what) {
+    if (why) *why = what;
+    return false;
+  };
+  if (!(bandwidth > 0 && std::isfinite(bandwidth))) return fail("bandwidth: expected > 0, got " + std::to_string(bandwidth));
+  if (!(alpha >= 0 && std::isfinite(alpha))) return fail("alpha: expected >= 0, got " + std::to_string(alpha));
+  if (!(gamma >= 0 && std::isfinite(gamma))) return fail("gamma: expected >= 0, got " + std::to_string(gamma));
+  return true;
+}
+
+double weighted_conservative_objective(double alpha, double gamma, const std::vector<double>& w,
+                                       const std::vector<double>& q, const std::vector<double>& y, int terms,
+                                       double scale, const Eigen::Vector3d& c, Eigen::Vector3d* gradient,
+                                       Eigen::Matrix3d* hessian) {
+  const ConservativeLoss loss{alpha, gamma};
+  double value = 0;
+  if (gradient) gradient->setZero();
+  if (hessian) hessian->setZero();
+  for (size_t r = 0; r < w.size(); ++r) {
+    Eigen::Vector3d basis(1, q[r], q[r] * q[r]);
+    basis.tail(3 - terms).setZero();
+    const double zhat = basis.dot(c) / scale, z = y[r] / scale;
+    value += w[r] * loss.value(zhat, z);
+    double g, h;
+    loss.derivatives(zhat, z, &g, &h);
+    if (gradient) *gradient += w[r] * g / scale * basis;
+    if (hessian) *hessian += w[r] * h / (scale * scale) * basis * basis.transpose();
+  }
+  return value;
+}
+
+EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("envelope options: " + why);
   const EnvelopeData e = envelope_data(d);
   EnvelopeModel m;
   m.axis_ = d.axis;
   m.dataset_hash_ = d.hash;
-  m.bandwidth_ = bandwidth;
+  m.bandwidth_ = options.bandwidth;
+  m.alpha_ = options.alpha;
+  m.gamma_ = options.gamma;
   // Where no motion dwells at a peak (an axis too fast to reach its velocity on
   // the recorded motions), every motion's peak is used: what it reached.
   std::array<bool, kEnvelopeTargets> any_plateau{};
@@ -374,6 +410,7 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, const MotionDrive& 
     for (int terms = std::max(1, n_distinct); terms >= 1 && !(y > 0 && std::isfinite(y)); --terms) {
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       c.head(terms) = normal.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
+      if (alpha_ > 0) conservative_fit(t, d2, nearest, terms, &c);
       y = c(0) + c(1) * p + c(2) * p * p;
     }
     const double peak = to_peak(t, y, drive);
@@ -381,6 +418,44 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, const MotionDrive& 
     out->peak[t] = std::min(largest, peak);
   }
   return Status::kOk;
+}
+
+void EnvelopeModel::conservative_fit(int t, const std::vector<double>& d2, double nearest, int terms,
+                                     Eigen::Vector3d* c) const {
+  std::vector<double> w, q, y;
+  double scale = 0;
+  for (size_t r = 0; r < x_.size(); ++r) {
+    if (std::isnan(y_[r][t])) continue;
+    const double weight = std::exp(-(d2[r] - nearest) / (2 * bandwidth_ * bandwidth_));
+    if (!(weight >= 1e-12)) continue;
+    w.push_back(weight);
+    q.push_back(x_[r][0] / 100);
+    y.push_back(y_[r][t]);
+    scale = std::max(scale, std::abs(y_[r][t]));
+  }
+  if (!(scale > 0)) return;
+  // Newton from the least-squares fit, halving a step until the objective falls
+  // (the objective is convex in c: its hessian is positive for alpha, gamma >= 0).
+  Eigen::Vector3d gradient;
+  Eigen::Matrix3d hessian;
+  double value = weighted_conservative_objective(alpha_, gamma_, w, q, y, terms, scale, *c, &gradient, &hessian);
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    Eigen::Vector3d step = Eigen::Vector3d::Zero();
+    step.head(terms) = hessian.topLeftCorner(terms, terms).ldlt().solve(gradient.head(terms));
+    double shrink = 1;
+    Eigen::Vector3d next;
+    double next_value = INFINITY;
+    for (int halving = 0; halving < 30; ++halving, shrink *= 0.5) {
+      next = *c - shrink * step;
+      next_value = weighted_conservative_objective(alpha_, gamma_, w, q, y, terms, scale, next, nullptr, nullptr);
+      if (next_value <= value) break;
+    }
+    if (!(next_value <= value)) return;
+    const bool converged = value - next_value <= 1e-14 * std::max(1.0, value);
+    *c = next;
+    value = weighted_conservative_objective(alpha_, gamma_, w, q, y, terms, scale, *c, &gradient, &hessian);
+    if (converged) return;
+  }
 }
 
 void EnvelopeModel::save(const std::string& path) const {
@@ -398,6 +473,8 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"targets", {"v", "1/a_accel", "1/a_brake", "1/j"}},
                     {"dataset_hash", dataset_hash_},
                     {"bandwidth", bandwidth_},
+                    {"alpha", alpha_},
+                    {"gamma", gamma_},
                     {"scale", scale_},
                     {"conservative_factor", factor_},
                     {"geometry_steps", geometry_steps_},
@@ -426,6 +503,9 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
       throw std::runtime_error(path + ": features: not this program's envelope features for " + axis);
     m.dataset_hash_ = doc.at("dataset_hash").get<std::string>();
     m.bandwidth_ = doc.at("bandwidth").get<double>();
+    m.alpha_ = doc.at("alpha").get<double>();
+    m.gamma_ = doc.at("gamma").get<double>();
+    if (!(m.alpha_ >= 0 && m.gamma_ >= 0)) throw std::runtime_error(path + ": alpha, gamma: expected >= 0");
     m.scale_ = doc.at("scale").get<EnvelopeFeatures>();
     m.factor_ = doc.at("conservative_factor").get<std::array<double, kEnvelopeTargets>>();
     for (double f : m.factor_)

@@ -385,6 +385,65 @@ TEST_F(LearningTest, PredictionAllocatesNothing) {
   }
 }
 
+// The envelope's conservative fit: eq. 3-3 over weighted rows, its analytic
+// gradient and hessian against central differences on seeded random problems.
+TEST(EnvelopeFit, ConservativeObjectiveGradientAndHessianMatchFiniteDifferences) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1), coefficient(-0.5, 1.5);
+  const int n = property_count();
+  for (int k = 0; k < n; ++k) {
+    const double alpha = 2 * unit(rng), gamma = 3 * unit(rng);
+    const int terms = 1 + static_cast<int>(unit(rng) * 3) % 3;
+    std::vector<double> w(12), q(12), y(12);
+    for (size_t r = 0; r < w.size(); ++r) w[r] = unit(rng), q[r] = 2 * unit(rng), y[r] = 5000 + 4000 * unit(rng);
+    const double scale = 9000;
+    Eigen::Vector3d c(6000 * coefficient(rng), 1000 * coefficient(rng), 300 * coefficient(rng));
+    c.tail(3 - terms).setZero();
+    Eigen::Vector3d gradient;
+    Eigen::Matrix3d hessian;
+    weighted_conservative_objective(alpha, gamma, w, q, y, terms, scale, c, &gradient, &hessian);
+    for (int i = 0; i < terms; ++i) {
+      const double h = 1e-5 * scale;
+      Eigen::Vector3d plus = c, minus = c, g_plus, g_minus;
+      plus(i) += h, minus(i) -= h;
+      const double fd = (weighted_conservative_objective(alpha, gamma, w, q, y, terms, scale, plus, &g_plus, nullptr) -
+                         weighted_conservative_objective(alpha, gamma, w, q, y, terms, scale, minus, &g_minus, nullptr)) /
+                        (2 * h);
+      EXPECT_NEAR(gradient(i), fd, 1e-5 * std::max(1e-3, std::abs(fd))) << "alpha " << alpha << " gamma " << gamma;
+      for (int j = 0; j < terms; ++j)
+        EXPECT_NEAR(hessian(j, i), (g_plus(j) - g_minus(j)) / (2 * h), 1e-5 * std::max(1e-6, std::abs(hessian(j, i))));
+    }
+    for (int i = terms; i < 3; ++i) EXPECT_EQ(gradient(i), 0);
+  }
+}
+
+// alpha > 0 pulls the fit under the recorded peaks: less over-prediction left
+// for the leave-one-out factor to take off, and alpha = 0 is the least squares.
+TEST_F(LearningTest, EnvelopeConservativeFitPullsUnderThePeaks) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  EnvelopeOptions least_squares, conservative;
+  conservative.alpha = 2;
+  const EnvelopeModel plain = EnvelopeModel::train(d, least_squares);
+  const EnvelopeModel pulled = EnvelopeModel::train(d, conservative);
+  int lower = 0;
+  for (int t = 0; t < kEnvelopeTargets; ++t)
+    EXPECT_GE(pulled.conservative_factor()[t], plain.conservative_factor()[t] - 1e-12) << envelope_target_name(t);
+  for (const DatasetMotion& m : d.motions) {
+    Envelope a, b;
+    ASSERT_EQ(plain.predict(m.context, &a), Status::kOk);
+    ASSERT_EQ(pulled.predict(m.context, &b), Status::kOk);
+    for (int t = 0; t < kEnvelopeTargets; ++t) lower += b.peak[t] < a.peak[t] / plain.conservative_factor()[t];
+  }
+  EXPECT_GT(lower, 0);
+  EnvelopeOptions bad;
+  bad.alpha = -1;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_EQ(why.rfind("alpha", 0), 0u) << why;
+  EXPECT_THROW(EnvelopeModel::train(d, bad), std::invalid_argument);
+}
+
 TEST_F(LearningTest, EnvelopeLearnsThePeaksAndInterpolatesThePayload) {
   write_grid();
   const Dataset d = build_dataset(dir_.string(), 0);

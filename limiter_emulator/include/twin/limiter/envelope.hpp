@@ -60,6 +60,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/limiter.hpp"
 
@@ -102,11 +104,31 @@ struct Envelope {
   std::array<double, kEnvelopeTargets> peak{};  // KUKA units, >= 0
 };
 
+struct EnvelopeOptions {
+  double bandwidth = 0.5;  // of the kernel, in standardized geometry units
+  // The fit of each peak minimizes eq. 3-3 (training.hpp's ConservativeLoss) over
+  // the kernel-weighted motions, on values scaled by the largest of them;
+  // alpha = 0 is the weighted least squares. alpha > 0 pulls the fit under the
+  // recorded peaks before the leave-one-out and leave-one-pose-out factors.
+  double alpha = 0;
+  double gamma = 1.5;
+  bool IsValid(std::string* why) const;
+};
+
+// Eq. 3-3 over weighted rows for a polynomial of `terms` coefficients c in q
+// (the envelope's fit of one peak in the payload): sum_r w_r Phi(yhat_r / s,
+// y_r / s) with yhat_r = sum_k c_k q_r^k, and its gradient and hessian in c
+// (zero past `terms`). Public for the gradient test.
+double weighted_conservative_objective(double alpha, double gamma, const std::vector<double>& w,
+                                       const std::vector<double>& q, const std::vector<double>& y, int terms,
+                                       double scale, const Eigen::Vector3d& c, Eigen::Vector3d* gradient,
+                                       Eigen::Matrix3d* hessian);
+
 class EnvelopeModel {
  public:
-  // Least squares on the train split of `dataset`. Throws std::invalid_argument
-  // without training motions.
-  static EnvelopeModel train(const Dataset& dataset, double bandwidth = 0.5);
+  // Fitted on the train split of `dataset`. Throws std::invalid_argument without
+  // training motions or for invalid options.
+  static EnvelopeModel train(const Dataset& dataset, const EnvelopeOptions& options = {});
   // Throws std::runtime_error naming the file for a malformed file or a model of
   // another axis or feature list.
   static EnvelopeModel load(const std::string& path, int expected_axis = -1);
@@ -131,6 +153,9 @@ class EnvelopeModel {
  private:
   // From x_, y_, drive_: factor_ and geometry_steps_.
   void calibrate();
+  // Moves the least-squares coefficients c of peak t to the minimum of eq. 3-3
+  // over the same kernel-weighted motions (alpha_ > 0).
+  void conservative_fit(int t, const std::vector<double>& d2, double nearest, int terms, Eigen::Vector3d* c) const;
   // The torque resisting a peak as the fit counts it, and the fitted value of a
   // peak and back.
   double resisting(int target, const MotionDrive& drive) const;
@@ -148,6 +173,7 @@ class EnvelopeModel {
   int axis_ = 0;
   std::string dataset_hash_;
   double bandwidth_ = 0.5;        // of the kernel, in standardized units
+  double alpha_ = 0, gamma_ = 1.5;  // EnvelopeOptions
   EnvelopeFeatures scale_{};      // per geometry feature, for the distance
   std::array<double, kEnvelopeTargets> factor_{{1, 1, 1, 1}};
   // Per peak, from the leave-one-pose-out predictions: (nearest d2, the worst
