@@ -14,6 +14,13 @@ target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
+# twin tune, sharded through the shipped GNU parallel recipe and merged.
+add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/cluster/tune-parallel.sh)
+# ... and as a Slurm job array on a single-node Slurm the test starts (77: skipped).
+add_test(NAME tune_slurm_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_slurm_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/cluster)
+set_tests_properties(tune_slurm_test PROPERTIES SKIP_RETURN_CODE 77)
 
 # The RSI endpoints over loopback, one test per section of the script.
 foreach(section lockstep timeout axiscorr axiscorrmon limiter-violation restart wrong-ipoc junk oversized third)

@@ -37,10 +37,11 @@ struct Profile {
 };
 
 Profile record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
-                       const sim::JointVector& start, const sim::JointVector& target) {
-  sim::Twin twin(robot, models::barbell_payload(motion.payload_kg, motion.disc_offset_m));
-  limiter::ReferenceLimiter truth(twin.model(), robot);
-  sim::KrC4 controller(twin, truth);
+                       const std::string& truth_spec, const sim::JointVector& start, const sim::JointVector& target) {
+  const models::Payload payload = models::barbell_payload(motion.payload_kg, motion.disc_offset_m);
+  sim::Twin twin(robot, payload);
+  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(truth_spec, twin.model(), robot, payload);
+  sim::KrC4 controller(twin, *truth);
   sim::ProgramOptions program;
   program.rest_cycles = 0;
   const sim::ProgramResult run = controller.run(start, {target}, program);
@@ -159,13 +160,20 @@ JointVector wire_correction(const JointVector& start, const JointVector& command
 void validate(const ClosedLoopSpec& spec) {
   if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
     throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
+  if (spec.truth != "reference" && !(spec.truth.rfind("learned:", 0) == 0 && spec.truth.size() > 8))
+    throw std::invalid_argument("--truth: expected reference or learned:DIR, got \"" + spec.truth + "\"");
+  if (spec.truth != "reference") try {
+      limiter::load_envelope_set(spec.truth.substr(8));
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("--truth: ") + e.what());
+    }
   make_planner(spec);
 }
 
 struct StreamingPlanner::Parts {
   Profile recorded;
   std::unique_ptr<sim::Twin> bounds_twin;  // the planner's own copy of the physics model
-  std::unique_ptr<limiter::ReferenceLimiter> reference;
+  std::unique_ptr<limiter::Limiter> truth;  // the twin's Limiter: safe-brake's oracle
   std::unique_ptr<limiter::LearnedLimiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
   std::unique_ptr<planner::Planner> plan;
@@ -182,14 +190,14 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   const bool ours = spec.planner == "safe-brake";
   const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
-  p.recorded = record_profile(robot, spec.motion, start_, target_);
+  p.recorded = record_profile(robot, spec.motion, spec.truth, start_, target_);
   ptp_time_ = (p.recorded.states.size() - 1) * 0.004;
   p.bounds_twin = std::make_unique<sim::Twin>(robot, payload);
-  p.reference = std::make_unique<limiter::ReferenceLimiter>(p.bounds_twin->model(), robot);
+  p.truth = sim::make_limiter(spec.truth, p.bounds_twin->model(), robot, payload);
   const std::vector<int>& axes = spec.motion.joints;
   if (ours) {
     if (spec.bounds == "oracle") {
-      p.source = std::make_unique<planner::LimiterBounds>(*p.reference);
+      p.source = std::make_unique<planner::LimiterBounds>(*p.truth);
     } else {
       p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
@@ -253,13 +261,18 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
   ClosedLoopResult out;
   out.ptp_time = plan.ptp_time();
-  // The twin in RSI mode, its truth the reference Limiter.
+  // The twin in RSI mode, its truth the reference Limiter or a learned one (a
+  // replayed cell's, programmed with this motion).
   sim::Twin twin(robot, payload);
-  limiter::ReferenceLimiter truth(twin.model(), robot);
-  limiter::ReferenceLimiter judge(twin.model(), robot);  // the executed motion against the truth
+  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(spec.truth, twin.model(), robot, payload);
+  // The executed motion against the truth.
+  const std::unique_ptr<limiter::Limiter> judge = sim::make_limiter(spec.truth, twin.model(), robot, payload);
+  for (limiter::Limiter* l : {truth.get(), judge.get()})
+    if (const limiter::Status st = l->begin_motion(start, target); st != limiter::Status::kOk)
+      throw std::runtime_error("--truth " + spec.truth + ": " + limiter::to_string(st) + " for this motion");
   sim::RsiModeOptions rsi = spec.rsi;
   rsi.seed = spec.motion.seed;
-  sim::RsiController controller(twin, truth, rsi);
+  sim::RsiController controller(twin, *truth, rsi);
   controller.start(start);
 
   const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
@@ -306,7 +319,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     limiter::LimiterInput li;
     li.q = commands[k];
     limiter::Limits lim;
-    if (judge.limits(li, &lim) != limiter::Status::kOk) continue;
+    if (judge->limits(li, &lim) != limiter::Status::kOk) continue;
     for (int axis : axes) {
       const double v = (commands[k][axis] - commands[k - 1][axis]) / dt;
       const double a = (commands[k][axis] - 2 * commands[k - 1][axis] + commands[k - 2][axis]) / (dt * dt);

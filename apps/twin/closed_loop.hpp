@@ -21,6 +21,9 @@ struct ClosedLoopSpec {
   // or real.
   std::string bounds = "real";
   std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
+  // The twin's Limiter, the truth its monitor and the yardstick PTP use:
+  // reference, or learned:DIR (a replayed cell's envelope).
+  std::string truth = "reference";
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed

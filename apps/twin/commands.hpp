@@ -47,6 +47,7 @@ nlohmann::json render_recording(const RenderRequest& request);
 // A still of every thesis pose into out, with index.json; returns the summary.
 nlohmann::json render_poses(const RenderRequest& request);
 void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
+void register_tune(CLI::App& app);    // tune: (alpha, gamma) sweeps, shards and their merge
 
 // `twin plot` (plot.cpp): a thesis-style figure from a CSV, drawn by gnuplot.
 struct PlotRequest {

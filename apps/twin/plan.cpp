@@ -58,6 +58,9 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
   cmd->add_option("--margin", spec->margin, "safe-brake: share of the limits planned for")->capture_default_str();
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
+  cmd->add_option("--truth", spec->truth,
+                  "the twin's Limiter (its monitor and the yardstick PTP): reference, or learned:DIR (a replayed cell)")
+      ->capture_default_str();
   cmd->add_option("--latency", spec->rsi.latency_cycles, "RSI latency, cycles")->capture_default_str();
   cmd->add_flag("!--no-monitor", spec->rsi.monitor,
                 "no controlled stops: the planner alone decides (the thesis's chapter 4 simulations)");

@@ -219,6 +219,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   m.bandwidth_ = options.bandwidth;
   m.alpha_ = options.alpha;
   m.gamma_ = options.gamma;
+  m.calibrated_ = options.calibrate;
   // Where no motion dwells at a peak (an axis too fast to reach its velocity on
   // the recorded motions), every motion's peak is used: what it reached.
   std::array<bool, kEnvelopeTargets> any_plateau{};
@@ -283,7 +284,21 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
     for (int t = 0; t < kEnvelopeTargets; ++t)
       m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
   m.calibrate();
+  if (!m.calibrated_) {
+    m.factor_.fill(1);
+    for (auto& steps : m.geometry_steps_) steps.clear();
+  }
+  m.set_smallest_peaks();
   return m;
+}
+
+void EnvelopeModel::set_smallest_peaks() {
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    double low = INFINITY;
+    for (size_t r = 0; r < y_.size(); ++r)
+      if (!std::isnan(y_[r][t])) low = std::min(low, to_peak(t, y_[r][t], drive_[r]));
+    smallest_.peak[t] = std::isfinite(low) ? std::max(0.0, low) : 0.0;
+  }
 }
 
 void EnvelopeModel::calibrate() {
@@ -475,6 +490,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"bandwidth", bandwidth_},
                     {"alpha", alpha_},
                     {"gamma", gamma_},
+                    {"calibrated", calibrated_},
                     {"scale", scale_},
                     {"conservative_factor", factor_},
                     {"geometry_steps", geometry_steps_},
@@ -505,6 +521,7 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     m.bandwidth_ = doc.at("bandwidth").get<double>();
     m.alpha_ = doc.at("alpha").get<double>();
     m.gamma_ = doc.at("gamma").get<double>();
+    m.calibrated_ = doc.at("calibrated").get<bool>();
     if (!(m.alpha_ >= 0 && m.gamma_ >= 0)) throw std::runtime_error(path + ": alpha, gamma: expected >= 0");
     m.scale_ = doc.at("scale").get<EnvelopeFeatures>();
     m.factor_ = doc.at("conservative_factor").get<std::array<double, kEnvelopeTargets>>();
@@ -537,6 +554,7 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
     for (double s : m.scale_)
       if (!(s > 0)) throw std::runtime_error(path + ": scale: expected positive feature scales");
+    m.set_smallest_peaks();
     return m;
   } catch (const json::exception& e) {
     throw std::runtime_error(path + ": malformed envelope file: " + e.what());

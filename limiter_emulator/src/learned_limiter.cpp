@@ -56,9 +56,19 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
     // axes move too, and this axis's inertia with them (A1's grows as A2
     // stretches the arm: the start pose's envelope let A1 run 14 % over its true
     // jerk limit at the end), and gravity changes along every motion of A2, A3, A5.
+    // A held axis gets the smallest peaks its recordings showed: a monitor on
+    // this Limiter then takes a command that rounding moves by an ulp for what
+    // it is, not a motion against a zero limit.
+    AxisLimits held = {rated_velocity_[axis], 0, 0, 0};
+    if (envelopes_[axis]) {
+      const Envelope& low = envelopes_[axis]->smallest_peaks();
+      const double scale = models::kuka_per_si(axis);
+      held.accel_pos = held.accel_neg = std::min(low.peak[kPeakAcceleration], low.peak[kPeakBraking]) / scale;
+      held.jerk = low.peak[kPeakJerk] / scale;
+    }
     for (int k = 0; k < kPathSamples; ++k) {
       AxisLimits& lim = table_[k].axis[axis];
-      lim = {rated_velocity_[axis], 0, 0, 0};
+      lim = held;
       if (!moving) continue;
       const double f = static_cast<double>(k) / (kPathSamples - 1);
       for (int other = 0; other < kAxes; ++other)

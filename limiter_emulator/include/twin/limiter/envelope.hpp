@@ -112,6 +112,9 @@ struct EnvelopeOptions {
   // recorded peaks before the leave-one-out and leave-one-pose-out factors.
   double alpha = 0;
   double gamma = 1.5;
+  // false: no leave-one-out or leave-one-pose-out factors, so that alpha and
+  // gamma alone make the envelope conservative (the thesis's way, tuned by `twin tune`).
+  bool calibrate = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -141,6 +144,11 @@ class EnvelopeModel {
   Status predict(const MotionContext& context, Envelope* out, double progress = NAN) const;
 
   int axis() const { return axis_; }
+  // The smallest of each peak over the training motions.
+  const Envelope& smallest_peaks() const { return smallest_; }
+  double alpha() const { return alpha_; }
+  double gamma() const { return gamma_; }
+  bool calibrated() const { return calibrated_; }
   const std::string& dataset_hash() const { return dataset_hash_; }
   // Per peak, the scale that makes the leave-one-out predictions of the training
   // motions conservative (<= 1); applied by predict().
@@ -174,6 +182,7 @@ class EnvelopeModel {
   std::string dataset_hash_;
   double bandwidth_ = 0.5;        // of the kernel, in standardized units
   double alpha_ = 0, gamma_ = 1.5;  // EnvelopeOptions
+  bool calibrated_ = true;
   EnvelopeFeatures scale_{};      // per geometry feature, for the distance
   std::array<double, kEnvelopeTargets> factor_{{1, 1, 1, 1}};
   // Per peak, from the leave-one-pose-out predictions: (nearest d2, the worst
@@ -187,6 +196,8 @@ class EnvelopeModel {
   std::vector<MotionDrive> drive_;
   // Per peak, the share of a helping (negative) resisting torque the fit counts.
   std::array<double, kEnvelopeTargets> credit_{{1, 1, 1, 1}};
+  Envelope smallest_;  // from y_ and drive_ (set_smallest_peaks)
+  void set_smallest_peaks();
   std::vector<std::array<double, kEnvelopeTargets>> y_;
 };
 

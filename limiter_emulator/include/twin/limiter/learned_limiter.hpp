@@ -6,7 +6,8 @@
 // to the axis's + and - directions), and the peak |j| of the 100 % profile the
 // recordings showed for such a motion, carried to each pose by the inertia and
 // gravity there. A PTP planned under them runs that profile. An axis the motion
-// does not move is held: its rated velocity, and no acceleration or jerk.
+// does not move is held: its rated velocity, and the smallest acceleration and
+// jerk peaks its recordings showed (none without an envelope).
 //
 // The envelope of each axis was learned from single-axis motions; in a
 // synchronized motion each axis gets, at each pose along the path, its envelope

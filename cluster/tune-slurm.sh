@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# A `twin tune` sweep as a Slurm job array of SHARDS tasks, and a merge job that
+# runs when all of them succeeded:
+#   cluster/tune-slurm.sh SHARDS OUT [twin tune options...]
+# SBATCH_OPTIONS: more sbatch options for both jobs (partition, account, --wait).
+# Prints the merge job's id.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+twin="${TWIN:-$here/../build/apps/twin/twin}"
+if [ $# -lt 2 ] || ! [[ "$1" =~ ^[1-9][0-9]*$ ]]; then
+  echo "usage: tune-slurm.sh SHARDS OUT [twin tune options...]" >&2
+  exit 2
+fi
+shards="$1" out="$2"
+shift 2
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+merge=("$twin" tune --merge)
+for ((i = 0; i < shards; i++)); do merge+=("$out/shard$i"); done
+merge+=(--out "$out" "$@")
+# shellcheck disable=SC2086
+array=$(TWIN="$twin" sbatch --parsable --export=ALL ${SBATCH_OPTIONS:-} --array="0-$((shards - 1))" \
+  "$here/tune.sbatch" "$out" "$@")
+# shellcheck disable=SC2086
+sbatch --parsable ${SBATCH_OPTIONS:-} --job-name=twin-tune-merge --dependency="afterok:${array%%;*}" \
+  --output="$out/merge-%j.out" --wrap "$(printf '%q ' "${merge[@]}")"
