@@ -39,12 +39,25 @@ set key top right opaque box noenhanced
 set title ttl noenhanced font ",12"
 set xlabel "time ratio (motion time / reference motion time)"
 set ylabel "controlled stop rate"
-set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05
-plot in using "time_ratio":"stop_rate" with points pt 6 ps 1.2 lc rgb "#7f7f7f" title "(alpha, gamma) tried", \
-     $front using 1:2 smooth unique with linespoints \
-        lw 2 pt 7 ps 1.3 lc rgb "#d62728" title "Pareto front", \
-     in using "time_ratio":(picked(column("alpha"), column("gamma")) ? column("stop_rate") : NaN) with points pt 4 ps 2.2 lw 2 lc rgb "#1f3b73" \
-        title "thesis's hand-picked pairs", \
-     in using "time_ratio":(picked(column("alpha"), column("gamma")) ? column("stop_rate") : NaN):(sprintf("(%g, %g)", column("alpha"), column("gamma"))) \
-        with labels offset char 1.5, char 1 left textcolor rgb "#1f3b73" notitle
+# gnuplot 5.4 crashes on a labels plot whose every point is undefined: the thesis's
+# pairs are only drawn when the sweep tried one of them. (stats honours the ranges:
+# before they are set.)
+stats in using (picked(column("alpha"), column("gamma")) ? 1 : 0) name "PICKED" nooutput
+# Ranges from the data, never empty: one pair, or no pair that ever stopped, is
+# a common sweep.
+stats in using "time_ratio" name "X" nooutput
+stats in using "stop_rate" name "Y" nooutput
+dx = X_max - X_min
+if (dx <= 0) dx = 0.02 * abs(X_max) + 1e-3
+set xrange [X_min - 0.08 * dx : X_max + 0.08 * dx]
+top = Y_max > 0 ? 1.15 * Y_max : 0.05
+set yrange [-0.05 * top : top]
+tried = 'plot in using "time_ratio":"stop_rate" with points pt 6 ps 1.2 lc rgb "#7f7f7f" title "(alpha, gamma) tried", ' . \
+        '$front using 1:2 smooth unique with linespoints lw 2 pt 7 ps 1.3 lc rgb "#d62728" title "Pareto front"'
+picks = ', in using "time_ratio":(picked(column("alpha"), column("gamma")) ? column("stop_rate") : NaN) ' . \
+        'with points pt 4 ps 2.2 lw 2 lc rgb "#1f3b73" title "thesis''s hand-picked pairs", ' . \
+        'in using "time_ratio":(picked(column("alpha"), column("gamma")) ? column("stop_rate") : NaN):' . \
+        '(sprintf("(%g, %g)", column("alpha"), column("gamma"))) ' . \
+        'with labels offset char 1.5, char 1 left textcolor rgb "#1f3b73" notitle'
+eval(PICKED_sum > 0 ? tried . picks : tried)
 set output

@@ -26,6 +26,9 @@ for f in runs.csv pairs.csv front.csv summary.json tune.json; do
   check "sharded and merged $f is the unsharded one" cmp -s "$dir/full/$f" "$dir/sharded/$f"
 done
 
+"$twin" tune --alpha 0 --gamma 0.22 --joint A1 --pose transp --payload 6 --models "$dir/models" --out "$dir/one" > /dev/null 2>&1
+check "tune: one pair, none of the thesis's, still plotted" test -s "$dir/one/front.png"
+
 "$twin" tune "${sweep[@]}" --out "$dir/full" > /dev/null 2> "$dir/resume.err"
 check "resumed: nothing run again" bash -c "! grep -q 'runs' '$dir/resume.err'"
 check "resumed: the same runs" cmp -s "$dir/full/runs.csv" "$dir/sharded/runs.csv"

@@ -259,7 +259,9 @@ nlohmann::json finish(const Sweep& sweep, const std::vector<Row>& rows, const st
   // The file names no folder: a merge writes exactly what the unsharded sweep does.
   limiter::write_file_atomically(out + "/summary.json", summary.dump(1) + "\n");
   summary["out"] = out;
-  if (plot) {
+  // A sweep where no run reached has no time ratio to place a pair at: no plot.
+  const bool any_reached = std::any_of(pairs.begin(), pairs.end(), [](const PairSummary& p) { return p.reached > 0; });
+  if (plot && any_reached) {
     PlotRequest request;
     request.kind = "front";
     request.in = out + "/front.csv";
