@@ -113,6 +113,12 @@ refused "drive: a bad listen address" "--listen" drive --listen localhost --boun
 "$twin" plan-grid --joint A2 --planners safe-brake --split offgrid --offgrid 1 --out "$dir/og" --json > "$dir/og.json" 2> /dev/null
 check "plan-grid offgrid: every mid-range motion reached without a stop" python3 -c "
 import json; r = json.load(open('$dir/og.json'))['planners']['safe-brake']; assert r['runs'] == 8 and r['reached'] == 8 and r['stops'] == 0, r"
+"$twin" plan-grid --joint A1,A2,A3 --planners safe-brake --split sync --offgrid 1 --out "$dir/sync" --json > "$dir/sync.json" 2> /dev/null
+check "plan-grid sync: every synchronized motion reached without a stop, within 1.10x" python3 -c "
+import json; r = json.load(open('$dir/sync.json'))['planners']['safe-brake']
+assert r['runs'] == 8 and r['reached'] == 8 and r['stops'] == 0 and r['time_ratio_max'] <= 1.10, r"
+check "plan-grid sync: the axes of each motion in its row" grep -q '^safe-brake,0,A[1-3]+A[2-3]' "$dir/sync/runs.csv"
+refused "plan-grid sync: one axis" "--joint" plan-grid --joint A1 --split sync --out "$dir/nosync"
 "$twin" plan-grid --joint A1 --planners safe-brake --bounds oracle --out "$dir/pg" --json > "$dir/pg.json" 2> /dev/null
 check "plan-grid: a CSV row per run (8 motions of the test split)" test "$(grep -c '^safe-brake' "$dir/pg/runs.csv")" -eq 8
 check "plan-grid: the tables" grep -q "time ratio to the controller's PTP" "$dir/pg/tables.md"

@@ -186,9 +186,51 @@ struct GridRun {
   double payload = 0;
   std::uint64_t seed = 0;
   double start = NAN, target = NAN;  // KUKA units; NaN: the pose table's
+  // A synchronized motion (split sync): its axes and their targets (KUKA units),
+  // from the pose's start; `axis` is then the first of them.
+  std::vector<int> joints;
+  std::vector<double> targets;
   ClosedLoopResult result;
   std::string error;
+
+  std::string axes_label() const {
+    if (joints.empty()) return models::axis_name(axis);
+    std::string label;
+    for (int j : joints) label += (label.empty() ? "" : "+") + std::string(models::axis_name(j));
+    return label;
+  }
 };
+
+// 53 random bits to [lo, hi): the same numbers from every standard library.
+double uniform_between(double lo, double hi, std::mt19937_64* rng) {
+  return lo + (hi - lo) * static_cast<double>((*rng)() >> 11) * 0x1.0p-53;
+}
+
+// Synchronized motions as a user's program moves the arm: `count` motions of 2 to
+// all of `axes` (drawn, seeded), each axis to a target drawn inside the middle
+// 80 % of its software range (rounded to 1e-3 deg or mm).
+std::vector<std::pair<std::vector<int>, std::vector<double>>> synchronized_motions(
+    const models::RobotDescription& robot, const std::vector<int>& axes, int count, std::mt19937_64* rng) {
+  std::vector<std::pair<std::vector<int>, std::vector<double>>> out;
+  while (static_cast<int>(out.size()) < count) {
+    std::vector<int> pool = axes, joints;
+    const int n = 2 + static_cast<int>((*rng)() % (axes.size() - 1));
+    for (int k = 0; k < n; ++k) {
+      const size_t pick = (*rng)() % pool.size();
+      joints.push_back(pool[pick]);
+      pool.erase(pool.begin() + pick);
+    }
+    std::sort(joints.begin(), joints.end());
+    std::vector<double> targets;
+    for (int j : joints) {
+      const double lo = models::to_kuka(j, robot.axes[j].lower), hi = models::to_kuka(j, robot.axes[j].upper);
+      const double middle = 0.5 * (lo + hi), half = 0.4 * std::abs(hi - lo);
+      targets.push_back(std::round(uniform_between(middle - half, middle + half, rng) * 1e3) / 1e3);
+    }
+    out.push_back({joints, targets});
+  }
+  return out;
+}
 
 // Motions off the grid, as a restarted client or a user's program starts them:
 // per axis, pose and test payload, `count` single-axis motions with start and
@@ -196,8 +238,7 @@ struct GridRun {
 std::vector<std::pair<double, double>> offgrid_motions(const sim::PoseDefinition& pose, int count, std::mt19937_64* rng) {
   const double a = pose.position[pose.joint], b = pose.target;
   const double lo = std::min(a, b), hi = std::max(a, b);
-  // 53 random bits to [0, 1): the same numbers from every standard library.
-  const auto uniform = [&] { return lo + (hi - lo) * static_cast<double>((*rng)() >> 11) * 0x1.0p-53; };
+  const auto uniform = [&] { return uniform_between(lo, hi, rng); };
   std::vector<std::pair<double, double>> out;
   while (static_cast<int>(out.size()) < count) {
     const double start = uniform(), target = uniform();
@@ -257,11 +298,13 @@ void register_plan_grid(CLI::App& app) {
   cmd->add_option("--planners", o->planners, "planners to run")->capture_default_str();
   cmd->add_option("--q2", o->q2, "Q2 values for the thesis planners (table 4-1/4-2)")->capture_default_str();
   cmd->add_option("--split", o->split,
-                  "test (payloads 6 and 76 kg, table 3-1), all (table 2-7), or offgrid (the test payloads, random "
-                  "mid-range starts and targets)")
+                  "test (payloads 6 and 76 kg, table 3-1), all (table 2-7), offgrid (the test payloads, random "
+                  "mid-range starts and targets), or sync (the test payloads, random synchronized motions of 2 to "
+                  "all --joint axes from each pose)")
       ->capture_default_str();
-  cmd->add_option("--offgrid", o->offgrid, "offgrid: motions per axis, pose and payload")->capture_default_str();
-  cmd->add_option("--offgrid-seed", o->offgrid_seed, "offgrid: the seed of the motions drawn")->capture_default_str();
+  cmd->add_option("--offgrid", o->offgrid, "offgrid: motions per axis, pose and payload; sync: per pose and payload")
+      ->capture_default_str();
+  cmd->add_option("--offgrid-seed", o->offgrid_seed, "offgrid, sync: the seed of the motions drawn")->capture_default_str();
   cmd->add_option("--joint", o->joints, "axes")->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "seeds per motion (the monitor's jitter)")->capture_default_str();
   cmd->add_option("--out", o->out, "folder for runs.csv and tables.md")->capture_default_str();
@@ -270,12 +313,14 @@ void register_plan_grid(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("plan-grid", [&] {
-      if (o->split != "test" && o->split != "all" && o->split != "offgrid")
-        throw std::invalid_argument("--split: expected test, all or offgrid, got \"" + o->split + "\"");
+      if (o->split != "test" && o->split != "all" && o->split != "offgrid" && o->split != "sync")
+        throw std::invalid_argument("--split: expected test, all, offgrid or sync, got \"" + o->split + "\"");
       if (o->offgrid < 1) throw std::invalid_argument("--offgrid: expected >= 1 motions");
       if (o->seeds < 1) throw std::invalid_argument("--seeds: expected >= 1");
       if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
       const std::vector<int> axes = parse_joints(o->joints);
+      if (o->split == "sync" && axes.size() < 2) throw std::invalid_argument("--joint: sync needs at least 2 axes");
+      const models::RobotDescription robot = models::load_default_robot();
       std::vector<GridRun> runs;
       for (const std::string& planner : split_list(o->planners)) {
         std::vector<double> q2s = {0};
@@ -285,6 +330,15 @@ void register_plan_grid(CLI::App& app) {
         }
         for (double q2 : q2s) {
           std::mt19937_64 rng(o->offgrid_seed);  // the same motions for every planner and Q2
+          if (o->split == "sync") {
+            for (const std::string& pose : sim::pose_names())
+              for (double payload : {6.0, 76.0})
+                for (const auto& [joints, targets] : synchronized_motions(robot, axes, o->offgrid, &rng))
+                  for (int s = 1; s <= o->seeds; ++s)
+                    runs.push_back({planner, q2, joints[0], pose, payload, static_cast<std::uint64_t>(s), NAN, NAN,
+                                    joints, targets, {}, {}});
+            continue;
+          }
           for (int axis : axes)
             for (const std::string& pose : sim::pose_names())
               for (double payload : sim::grid_payloads(pose)) {
@@ -293,7 +347,7 @@ void register_plan_grid(CLI::App& app) {
                 if (o->split == "offgrid") ranges = offgrid_motions(*sim::find_pose(axis, pose), o->offgrid, &rng);
                 for (const auto& [start, target] : ranges)
                   for (int s = 1; s <= o->seeds; ++s)
-                    runs.push_back({planner, q2, axis, pose, payload, static_cast<std::uint64_t>(s), start, target, {}, {}});
+                    runs.push_back({planner, q2, axis, pose, payload, static_cast<std::uint64_t>(s), start, target, {}, {}, {}, {}});
               }
         }
       }
@@ -309,7 +363,6 @@ void register_plan_grid(CLI::App& app) {
         spec.motion.joints = axes;
         ensure_models(spec);
       }
-      const models::RobotDescription robot = models::load_default_robot();
       std::atomic<size_t> next{0}, done{0};
       std::mutex report;
       const auto t0 = std::chrono::steady_clock::now();
@@ -324,6 +377,7 @@ void register_plan_grid(CLI::App& app) {
           spec.motion.payload_kg = run.payload;
           spec.motion.seed = run.seed;
           if (!std::isnan(run.start)) spec.motion.start_kuka = {run.start}, spec.motion.target_kuka = {run.target};
+          if (!run.joints.empty()) spec.motion.joints = run.joints, spec.motion.target_kuka = run.targets;
           try {
             run.result = run_closed_loop(robot, spec);
           } catch (const std::exception& e) {
@@ -339,7 +393,7 @@ void register_plan_grid(CLI::App& app) {
       for (auto& t : threads) t.join();
       std::fprintf(stderr, "\n");
       for (const GridRun& r : runs)
-        if (!r.error.empty()) throw std::runtime_error(r.planner + " " + models::axis_name(r.axis) + " " + r.pose + ": " + r.error);
+        if (!r.error.empty()) throw std::runtime_error(r.planner + " " + r.axes_label() + " " + r.pose + ": " + r.error);
 
       fs::create_directories(o->out);
       std::string csv = "planner,q2,axis,pose,payload_kg,seed,reached,stops,stop_reason,planner_result,time_ratio,"
@@ -348,12 +402,24 @@ void register_plan_grid(CLI::App& app) {
       for (const GridRun& r : runs) {
         const ClosedLoopResult& x = r.result;
         const sim::PoseDefinition& pose = *sim::find_pose(r.axis, r.pose);
-        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f,%g,%g\n",
-                      r.planner.c_str(), r.q2, models::axis_name(r.axis), r.pose.c_str(), r.payload,
+        // A synchronized motion's starts and targets, per axis, joined by '+'.
+        std::string from, to;
+        char number[32];
+        const std::vector<int> joints = r.joints.empty() ? std::vector<int>{r.axis} : r.joints;
+        for (size_t k = 0; k < joints.size(); ++k) {
+          const double start = std::isnan(r.start) ? pose.position[joints[k]] : r.start;
+          const double target = !r.targets.empty() ? r.targets[k] : std::isnan(r.target) ? pose.target : r.target;
+          std::snprintf(number, sizeof number, "%s%g", k ? "+" : "", start);
+          from += number;
+          std::snprintf(number, sizeof number, "%s%g", k ? "+" : "", target);
+          to += number;
+        }
+        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f,%s,%s\n",
+                      r.planner.c_str(), r.q2, r.axes_label().c_str(), r.pose.c_str(), r.payload,
                       static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
                       x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
                       x.final_error, x.final_command_error, x.max_limit_ratio, x.cycle_us_p99, x.cycle_us_max,
-                      std::isnan(r.start) ? pose.position[r.axis] : r.start, std::isnan(r.target) ? pose.target : r.target);
+                      from.c_str(), to.c_str());
         csv += buf;
       }
       limiter::write_file_atomically(o->out + "/runs.csv", csv);
@@ -389,17 +455,19 @@ void register_plan_grid(CLI::App& app) {
                                      {"cycle_us_p99_max", worst_p99}, {"cycle_us_max", worst_max}};
         md += "\n## " + name + ": " + std::to_string(reached) + " of " + std::to_string(group.size()) +
               " reached, " + std::to_string(stops) + " controlled stops\n";
-        for (int axis : axes) {
+        // Synchronized motions make one table, under their first axis's slot.
+        const std::vector<int> table_axes = o->split == "sync" ? std::vector<int>{-1} : axes;
+        for (int axis : table_axes) {
           std::vector<const GridRun*> mine;
           std::vector<double> payloads;
           for (const GridRun* r : group)
-            if (r->axis == axis) {
+            if (r->axis == axis || axis < 0) {
               mine.push_back(r);
               if (std::find(payloads.begin(), payloads.end(), r->payload) == payloads.end()) payloads.push_back(r->payload);
             }
           std::sort(payloads.begin(), payloads.end());
           const bool ours = name == "safe-brake";
-          md += std::string("\n### ") + models::axis_name(axis) + (ours ? ": time ratio to the controller's PTP (mean) / runs reached\n\n"
+          md += std::string("\n### ") + (axis < 0 ? "synchronized motions" : models::axis_name(axis)) + (ours ? ": time ratio to the controller's PTP (mean) / runs reached\n\n"
                                                                       : ": mean end offset (deg or mm) / successful runs\n\n");
           md += table(mine, payloads, [ours](const std::vector<const GridRun*>& here) {
             double sum = 0;

@@ -42,6 +42,14 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
     delta_[i] = target[i] - start[i];
     path_length2_ += delta_[i] * delta_[i];
   }
+  // What the drives work against at each pose along the path: one rigid-body
+  // pass per pose serves every axis.
+  std::array<JointVector, kPathSamples> inertia, gravity;
+  for (int k = 0; k < kPathSamples; ++k) {
+    JointVector q;
+    for (int i = 0; i < kAxes; ++i) q[i] = start[i] + delta_[i] * k / (kPathSamples - 1);
+    if (!dynamics_.at(q, &inertia[k], &gravity[k])) return Status::kInvalidInput;
+  }
   MotionContext c;
   c.payload_kg = payload_.mass;
   c.tool_inertia = payload_.thesis_inertia;
@@ -73,7 +81,10 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
       const double f = static_cast<double>(k) / (kPathSamples - 1);
       for (int other = 0; other < kAxes; ++other)
         c.pose_kuka[other] = models::to_kuka(other, start[other] + f * delta_[other]);
-      if (!fill_motion_dynamics(&dynamics_, &c)) return Status::kInvalidInput;
+      // Asked at this point of the motion (progress f), the envelope reads the
+      // gravity there: the pose's own.
+      c.inertia = inertia[k][axis];
+      c.gravity.fill(gravity[k][axis]);
       Envelope e;
       if (const Status st = envelopes_[axis]->predict(c, &e, f); st != Status::kOk) return st;
       const double scale = models::kuka_per_si(axis);

@@ -29,7 +29,18 @@ ProgramResult KrC4::run(const JointVector& start, const std::vector<JointVector>
       return result;
     }
     CycleSetpoint sp;
-    while (motion.step(&sp) == PtpStatus::kOk) record(sp);
+    // A PTP ends; one that has not after this many cycles (an hour) is a bug to
+    // report, not a loop to wait in.
+    constexpr long kMaxCycles = 900000;
+    long cycles = 0;
+    while (motion.step(&sp) == PtpStatus::kOk) {
+      record(sp);
+      if (++cycles > kMaxCycles) {
+        result.status = PtpStatus::kInvalidRequest;
+        result.error = "the PTP did not reach its target within " + std::to_string(kMaxCycles) + " cycles";
+        return result;
+      }
+    }
     rest(to);
     from = to;
   }

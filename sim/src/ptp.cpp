@@ -264,10 +264,16 @@ double PtpMotion::next_jerk() {
   double u;
   if (landing_active_ || try_landing()) {
     u = landing_[landing_next_++];
-  } else if (braking_) {
+  } else if (braking_ && v_ > 0) {
     // Committed: the braking manoeuvre that was simulated, piece by piece.
     u = braking_jerk(s_, v_, a_, path_limits(s_));
   } else {
+    // A braking manoeuvre that came to rest short of the target (the limits
+    // along the rest of the path are higher than the ones it was simulated
+    // under, or rounding took the last of the velocity) is over: from here the
+    // motion goes on towards the target. Braking on with no velocity left held
+    // a = 0 and crept backwards for ever.
+    braking_ = false;
     const PathLimits lim = path_limits(s_);
     const PathState x{s_, v_, a_};
     // The acceleration may only be as high as still lets it ramp down to zero
