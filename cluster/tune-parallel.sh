@@ -8,14 +8,8 @@
 # TWIN: the program (default: build/apps/twin/twin beside this folder).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-twin="${TWIN:-$here/../build/apps/twin/twin}"
-if [ $# -lt 2 ] || ! [[ "$1" =~ ^[1-9][0-9]*$ ]]; then
-  echo "usage: tune-parallel.sh SHARDS OUT [twin tune options...]" >&2
-  exit 2
-fi
-shards="$1" out="$2"
+source "$here/common.sh"
 shift 2
-mkdir -p "$out"
 # Each shard runs its runs one at a time when parallel runs several shards at once.
 # shellcheck disable=SC2086
 seq 0 $((shards - 1)) | parallel --halt now,fail=1 ${PARALLEL_OPTIONS:-} \

@@ -6,14 +6,8 @@
 # Prints the merge job's id.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-twin="${TWIN:-$here/../build/apps/twin/twin}"
-if [ $# -lt 2 ] || ! [[ "$1" =~ ^[1-9][0-9]*$ ]]; then
-  echo "usage: tune-slurm.sh SHARDS OUT [twin tune options...]" >&2
-  exit 2
-fi
-shards="$1" out="$2"
+source "$here/common.sh"
 shift 2
-mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 merge=("$twin" tune --merge)
 for ((i = 0; i < shards; i++)); do merge+=("$out/shard$i"); done

@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -99,6 +101,16 @@ ProfileSummary summarize(const limiter::Recording& recording, int axis,
 
 // "A1,A2" -> {0, 1}; throws std::invalid_argument naming the bad entry.
 std::vector<int> parse_joints(const std::string& text);
+// Runs body(k) for k in [0, count) on `jobs` threads (body must not throw),
+// counting each finished one on stderr as "\r<label>done/total runs  N s".
+struct RunProgress {
+  std::string label;
+  size_t done = 0, total = 0;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& body, RunProgress* progress);
+// "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
+std::vector<std::string> split_text(const std::string& text, char separator);
 
 // The options `twin record` and later motion commands share.
 struct MotionOptions {

@@ -1,15 +1,11 @@
 // twin plan: one motion in closed loop, a planner streaming into the emulated KR C4.
 #include <cstdio>
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
-#include <mutex>
 #include <random>
-#include <sstream>
 #include <thread>
 
 #include "closed_loop.hpp"
@@ -247,14 +243,6 @@ std::vector<std::pair<double, double>> offgrid_motions(const sim::PoseDefinition
   return out;
 }
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(item);
-  return out;
-}
-
 // One markdown table: rows poses, columns payloads; cells from `cell`.
 template <typename Cell>
 std::string table(const std::vector<const GridRun*>& runs, const std::vector<double>& payloads, Cell cell) {
@@ -322,11 +310,11 @@ void register_plan_grid(CLI::App& app) {
       if (o->split == "sync" && axes.size() < 2) throw std::invalid_argument("--joint: sync needs at least 2 axes");
       const models::RobotDescription robot = models::load_default_robot();
       std::vector<GridRun> runs;
-      for (const std::string& planner : split_list(o->planners)) {
+      for (const std::string& planner : split_text(o->planners, ',')) {
         std::vector<double> q2s = {0};
         if (planner != "safe-brake") {
           q2s.clear();
-          for (const std::string& q : split_list(o->q2)) q2s.push_back(std::stod(q));
+          for (const std::string& q : split_text(o->q2, ',')) q2s.push_back(std::stod(q));
         }
         for (double q2 : q2s) {
           std::mt19937_64 rng(o->offgrid_seed);  // the same motions for every planner and Q2
@@ -352,22 +340,20 @@ void register_plan_grid(CLI::App& app) {
         }
       }
       // Options, then the models (once, not in every worker).
-      for (const std::string& planner : split_list(o->planners)) {
+      for (const std::string& planner : split_text(o->planners, ',')) {
         ClosedLoopSpec spec = o->spec;
         spec.planner = planner;
         validate(spec);
       }
-      for (const std::string& planner : split_list(o->planners)) {
+      for (const std::string& planner : split_text(o->planners, ',')) {
         ClosedLoopSpec spec = o->spec;
         spec.planner = planner;
         spec.motion.joints = axes;
         ensure_models(spec);
       }
-      std::atomic<size_t> next{0}, done{0};
-      std::mutex report;
-      const auto t0 = std::chrono::steady_clock::now();
-      auto worker = [&] {
-        for (size_t k; (k = next++) < runs.size();) {
+      RunProgress progress;
+      progress.total = runs.size();
+      run_parallel(runs.size(), o->jobs, [&](size_t k) {
           GridRun& run = runs[k];
           ClosedLoopSpec spec = o->spec;
           spec.planner = run.planner;
@@ -383,14 +369,7 @@ void register_plan_grid(CLI::App& app) {
           } catch (const std::exception& e) {
             run.error = e.what();
           }
-          std::lock_guard<std::mutex> lock(report);
-          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          std::fprintf(stderr, "\r%zu/%zu runs  %.0f s", ++done, runs.size(), s);
-        }
-      };
-      std::vector<std::thread> threads;
-      for (int t = 0; t < o->jobs; ++t) threads.emplace_back(worker);
-      for (auto& t : threads) t.join();
+        }, &progress);
       std::fprintf(stderr, "\n");
       for (const GridRun& r : runs)
         if (!r.error.empty()) throw std::runtime_error(r.planner + " " + r.axes_label() + " " + r.pose + ": " + r.error);

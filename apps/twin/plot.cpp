@@ -69,15 +69,6 @@ const Kind& find_kind(const std::string& name) {
   throw std::invalid_argument("KIND: unknown plot \"" + name + "\" (expected " + names + ")");
 }
 
-std::vector<std::string> split(const std::string& line, char separator) {
-  std::vector<std::string> out;
-  std::stringstream in(line);
-  std::string item;
-  while (std::getline(in, item, separator)) out.push_back(item);
-  if (!line.empty() && line.back() == separator) out.emplace_back();
-  return out;
-}
-
 // What the checks learned about a CSV: its '#' comments as key -> value.
 struct CsvInfo {
   std::map<std::string, std::string> comments;
@@ -107,7 +98,7 @@ CsvInfo check_csv(const std::string& path, const Kind& kind) {
       }
       continue;
     }
-    const std::vector<std::string> fields = split(line, ',');
+    const std::vector<std::string> fields = split_text(line, ',');
     if (header.empty()) {
       header = fields;
       for (const std::string& c : kind.columns) {
@@ -198,7 +189,7 @@ struct Labelled {
 
 std::vector<Labelled> parse_list(const std::string& in) {
   std::vector<Labelled> items;
-  for (const std::string& item : split(in, ',')) {
+  for (const std::string& item : split_text(in, ',')) {
     Labelled l;
     const size_t eq = item.rfind('=');
     if (eq == std::string::npos || fs::exists(item)) {

@@ -23,11 +23,34 @@ int g_exit_code = 0;
 int exit_code() { return g_exit_code; }
 void set_exit_code(int code) { g_exit_code = code; }
 
-std::vector<int> parse_joints(const std::string& text) {
-  std::vector<int> joints;
+void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& body, RunProgress* progress) {
+  std::atomic<size_t> next{0};
+  std::mutex report;
+  auto worker = [&] {
+    for (size_t k; (k = next++) < count;) {
+      body(k);
+      std::lock_guard<std::mutex> lock(report);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - progress->start).count();
+      std::fprintf(stderr, "\r%s%zu/%zu runs  %.0f s", progress->label.c_str(), ++progress->done, progress->total, s);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+}
+
+std::vector<std::string> split_text(const std::string& text, char separator) {
+  std::vector<std::string> out;
   std::stringstream in(text);
   std::string item;
-  while (std::getline(in, item, ',')) {
+  while (std::getline(in, item, separator)) out.push_back(item);
+  if (!text.empty() && text.back() == separator) out.emplace_back();
+  return out;
+}
+
+std::vector<int> parse_joints(const std::string& text) {
+  std::vector<int> joints;
+  for (const std::string& item : split_text(text, ',')) {
     const int axis = models::axis_index(item);
     if (axis < 0) throw std::invalid_argument("--joint: unknown joint \"" + item + "\" (expected A1..A6 or E1)");
     joints.push_back(axis);

@@ -7,8 +7,6 @@
 // the summary is computed from the rows' text alone. Timings stay out of the rows
 // (they differ from run to run); everything else is seeded.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,8 +14,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "closed_loop.hpp"
@@ -36,14 +32,6 @@ constexpr const char* kDefaultGammas = "0.22,0.4,0.9,1.5";
 constexpr const char* kRowHeader =
     "index,alpha,gamma,axis,pose,payload_kg,seed,reached,stops,stop_reason,time_ratio,final_error,max_limit_ratio\n";
 
-std::vector<std::string> split(const std::string& text, char separator) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, separator)) out.push_back(item);
-  return out;
-}
-
 double parse_number(const std::string& option, const std::string& text) {
   size_t used = 0;
   double value = NAN;
@@ -60,7 +48,7 @@ double parse_number(const std::string& option, const std::string& text) {
 // "0,0.1,0.2" or "START:STOP:STEP" (STOP included), each >= 0.
 std::vector<double> parse_values(const std::string& option, const std::string& text) {
   std::vector<double> out;
-  const std::vector<std::string> range = split(text, ':');
+  const std::vector<std::string> range = split_text(text, ':');
   if (range.size() == 3) {
     const double start = parse_number(option, range[0]), stop = parse_number(option, range[1]),
                  step = parse_number(option, range[2]);
@@ -71,7 +59,7 @@ std::vector<double> parse_values(const std::string& option, const std::string& t
     // Rounded to 12 digits so that 0.1 + 2 * 0.1 prints as 0.3.
     for (long k = 0; k < count; ++k) out.push_back(std::round((start + k * step) * 1e12) / 1e12);
   } else if (range.size() == 1) {
-    for (const std::string& item : split(text, ',')) out.push_back(parse_number(option, item));
+    for (const std::string& item : split_text(text, ',')) out.push_back(parse_number(option, item));
   } else {
     throw std::invalid_argument(option + ": expected a list (0,0.1) or START:STOP:STEP, got \"" + text + "\"");
   }
@@ -209,8 +197,8 @@ nlohmann::json finish(const Sweep& sweep, const std::vector<Row>& rows, const st
   for (const Row& row : rows) {
     // index,alpha,gamma,axis,pose,payload,seed,reached,stops,"reason",time_ratio,final_error,max_limit_ratio
     const size_t quote_end = row.text.rfind('"');
-    const std::vector<std::string> head = split(row.text.substr(0, row.text.find('"')), ',');
-    const std::vector<std::string> tail = split(row.text.substr(quote_end + 2), ',');
+    const std::vector<std::string> head = split_text(row.text.substr(0, row.text.find('"')), ',');
+    const std::vector<std::string> tail = split_text(row.text.substr(quote_end + 2), ',');
     PairSummary& p = pairs[sweep.pair_of(row.index)];
     ++p.runs;
     const bool reached = head.at(7) == "1";
@@ -312,7 +300,7 @@ struct Options {
 };
 
 void parse_shard(const std::string& text, int* index, int* count) {
-  const std::vector<std::string> parts = split(text, '/');
+  const std::vector<std::string> parts = split_text(text, '/');
   bool ok = parts.size() == 2;
   if (ok) try {
       size_t a = 0, b = 0;
@@ -331,7 +319,7 @@ Sweep make_sweep(const Options& o, std::map<int, limiter::Dataset>* datasets) {
     for (double g : parse_values("--gamma", o.gammas)) s.pairs.push_back({a, g});
   if (o.seeds < 1) throw std::invalid_argument("--seeds: expected >= 1, got " + std::to_string(o.seeds));
   s.seeds = o.seeds;
-  const std::vector<std::string> poses = o.poses.empty() ? sim::pose_names() : split(o.poses, ',');
+  const std::vector<std::string> poses = o.poses.empty() ? sim::pose_names() : split_text(o.poses, ',');
   const std::vector<double> payloads = parse_values("--payload", o.payloads);
   const std::vector<int> axes = parse_joints(o.joints);
   for (int axis : axes)
@@ -367,10 +355,10 @@ void run_sweep(const Options& o) {
 
   const models::RobotDescription robot = models::load_default_robot();
   std::vector<Row> rows;
-  size_t todo = 0, done = 0;
-  for (size_t i = shard; i < sweep.runs(); i += shards) ++todo;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::mutex lock;
+  RunProgress progress;
+  progress.label = "tune: ";
+  for (size_t i = shard; i < sweep.runs(); i += shards) ++progress.total;
+  bool ran = false;  // any run here (else no progress line to end)
   for (size_t p = 0; p < sweep.pairs.size(); ++p) {
     const auto [alpha, gamma] = sweep.pairs[p];
     const std::string cache = o.out + "/pairs/alpha" + number(alpha) + "_gamma" + number(gamma) + ".csv";
@@ -383,7 +371,7 @@ void run_sweep(const Options& o) {
     if (cached && std::getline(cached, line) && line + "\n" == first_line) {
       std::vector<Row> back = read_rows(cache, true);
       if (back.size() == indices.size()) {
-        done += back.size();
+        progress.done += back.size();
         rows.insert(rows.end(), back.begin(), back.end());
         continue;
       }
@@ -397,9 +385,8 @@ void run_sweep(const Options& o) {
     ensure_envelopes(models_dir, axes, envelope, datasets);
     std::vector<Row> pair_rows(indices.size());
     std::vector<std::string> errors(indices.size());
-    std::atomic<size_t> next{0};
-    auto worker = [&] {
-      for (size_t k; (k = next++) < indices.size();) {
+    ran = true;
+    run_parallel(indices.size(), o.jobs, [&](size_t k) {
         const size_t index = indices[k];
         const Motion& m = sweep.motions[sweep.motion_of(index)];
         ClosedLoopSpec spec = base;
@@ -413,20 +400,13 @@ void run_sweep(const Options& o) {
         } catch (const std::exception& e) {
           errors[k] = std::string(models::axis_name(m.axis)) + " " + m.pose + " " + number(m.payload) + " kg: " + e.what();
         }
-        std::lock_guard<std::mutex> guard(lock);
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::fprintf(stderr, "\rtune: %zu/%zu runs  %.0f s", ++done, todo, s);
-      }
-    };
-    std::vector<std::thread> threads;
-    for (int t = 0; t < o.jobs; ++t) threads.emplace_back(worker);
-    for (auto& t : threads) t.join();
+      }, &progress);
     for (const std::string& e : errors)
       if (!e.empty()) throw std::runtime_error("alpha " + number(alpha) + " gamma " + number(gamma) + ": " + e);
     write_rows(cache, first_line, pair_rows);
     rows.insert(rows.end(), pair_rows.begin(), pair_rows.end());
   }
-  if (todo > 0) std::fprintf(stderr, "\n");
+  if (ran) std::fprintf(stderr, "\n");
   write_rows(o.out + "/runs.csv", "", rows);
   nlohmann::json manifest = sweep.json();
   manifest["key"] = key;

@@ -261,8 +261,8 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   // takes half, a real KR C4 its own): the one whose fit extrapolates best across
   // the recorded poses (the largest worst leave-one-pose-out factor) is taken.
   m.y_.resize(peaks.size());
-  const auto fit = [&](double credit) {
-    m.credit_ = {1, credit, credit, 1};
+  const auto fit = [&](const std::array<double, kEnvelopeTargets>& credit) {
+    m.credit_ = credit;
     for (size_t r = 0; r < peaks.size(); ++r)
       for (int t = 0; t < kEnvelopeTargets; ++t)
         m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
@@ -271,7 +271,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   std::array<double, kEnvelopeTargets> best_credit{1, 1, 1, 1}, best_worst{-1, -1, -1, -1};
   for (int step = 0; step <= kCreditSteps; ++step) {
     const double credit = static_cast<double>(step) / kCreditSteps;
-    fit(credit);
+    fit({1, credit, credit, 1});
     for (int t : {kPeakAcceleration, kPeakBraking}) {
       const auto& steps = m.geometry_steps_[t];
       const double worst = steps.empty() ? m.factor_[t] : steps.back().second;
@@ -279,11 +279,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
     }
   }
   // Both accelerations share one fit per credit; each keeps its own best.
-  m.credit_ = best_credit;
-  for (size_t r = 0; r < peaks.size(); ++r)
-    for (int t = 0; t < kEnvelopeTargets; ++t)
-      m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
-  m.calibrate();
+  fit(best_credit);
   if (!m.calibrated_) {
     m.factor_.fill(1);
     for (auto& steps : m.geometry_steps_) steps.clear();
