@@ -1,4 +1,5 @@
 add_library(twin_planner
+  src/following_monitor.cpp
   src/planner.cpp
   src/safe_brake.cpp
   src/thesis_planners.cpp)
@@ -10,3 +11,6 @@ target_link_libraries(planner_test PRIVATE twin_planner)
 
 twin_add_test(safe_brake_test tests/safe_brake_test.cpp)
 target_link_libraries(safe_brake_test PRIVATE twin_planner)
+
+twin_add_test(following_monitor_test tests/following_monitor_test.cpp)
+target_link_libraries(following_monitor_test PRIVATE twin_planner)

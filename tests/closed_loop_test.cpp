@@ -97,6 +97,9 @@ TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
   int cycles = 0;
   rsi::SensorMessage last;
   while (!client.stop_sent() && cycles < 5000) {
+    // A robot that follows at once: it stands where the last correction put it.
+    for (int i = 0; i < 6; ++i) rob.aipos.v[i] = models::to_kuka(i, plan.start()[i]) + last.ak.v[i];
+    rob.eipos.v[0] = models::to_kuka(models::kE1, plan.start()[models::kE1]) + last.ek.v[0];
     rob.ipoc = 1000 + 4 * cycles;
     const size_t n = robot_layout.write_robot(rob, rob_text, sizeof rob_text);
     twin::testing::CountAllocations counting;
@@ -110,6 +113,7 @@ TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
     ++cycles;
   }
   EXPECT_TRUE(client.stop_sent());
+  EXPECT_FALSE(client.halt().halted);
   EXPECT_EQ(allocations, 0);
   // The last correction is the motion, start to target, in deg.
   EXPECT_NEAR(last.ak.v[1], models::to_kuka(1, plan.target()[1]) - models::to_kuka(1, plan.start()[1]), 1e-6);

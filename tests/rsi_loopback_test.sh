@@ -161,11 +161,163 @@ import json; q = json.load(open('$dir/resumed.json'))['final_position']; assert 
   > /dev/null 2> "$dir/offpose.err" &
 client=$!
 bound "$((port + 6))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 6))" --joint A2 --pose transp --payload 76 --timeout 3 \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 6))" --joint A2 --pose transp --payload 76 --timeout 30 \
   --json > /dev/null
 wait "$client"
 check "robot in another pose: the client refuses" test $? -ne 0
 check "... in one line naming the pose" bash -c "test \$(wc -l < '$dir/offpose.err') -eq 1 && grep -q 'at RSI start, the pose conf1' '$dir/offpose.err'"
+}
+
+# A third sender floods the sensor client (python, on loopback): forged <Rob>s,
+# valid XML with random poses and IPOCs, some standing in the motion's pose
+# (conf1) with A2 anywhere, and junk, about RATE datagrams a second, until killed.
+forger() {  # forger PORT RATE: prints its pid
+  python3 - "$1" "$2" > /dev/null 2>&1 << 'PY' &
+import random, socket, sys, time
+port, rate = int(sys.argv[1]), int(sys.argv[2])
+rng = random.Random(7)
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+def rob(q):
+    axes = " ".join('A%d="%.6f"' % (i + 1, q[i]) for i in range(6))
+    return ('<Rob Type="KUKA"><RIst X="0" Y="0" Z="0" A="0" B="0" C="0"/><AIPos %s/><EIPos E1="%.6f"/>'
+            '<Delay D="0"/><IPOC>%d</IPOC></Rob>' % (axes, q[6], rng.randrange(1 << 40))).encode()
+conf1 = [0, -20, 48, -180, -35, 30, -4000]
+junk = [b"<Rob><AIPos A1=", b"\x00\xff" * 40, b"", b"<Sen Type=\"TwinKR210\"><Stop>1</Stop><IPOC>5</IPOC></Sen>"]
+t0, sent = time.monotonic(), 0
+while True:
+    time.sleep(0.0005)
+    due = int((time.monotonic() - t0) * rate)
+    for _ in range(due - sent):
+        sent += 1
+        k = rng.random()
+        if k < 0.4: d = rob([rng.uniform(-180, 180) for _ in range(6)] + [rng.uniform(-4000, 0)])
+        elif k < 0.8: d = rob(conf1[:1] + [rng.uniform(-135, -20)] + conf1[2:])
+        else: d = rng.choice(junk)
+        try: s.sendto(d, ("127.0.0.1", port))
+        except OSError: pass
+    time.sleep(0.001)
+PY
+  echo $!
+}
+
+section_flood() {
+# drive locks onto its robot (serve's fixed address): forged <Rob>s and junk,
+# flooding from before the robot starts, never step the plan. The motion is the
+# one twin plan gives, to the last digit, and the forgeries are counted.
+"$twin" plan "${motion[@]}" --bounds oracle --json > "$dir/plan.json"
+local p=$((port + 12)) robot_port=$((port + 13))
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle \
+  --robot "127.0.0.1:$robot_port" --json > "$dir/drive.json" 2> "$dir/drive.err" &
+client=$!
+bound "$p"
+pid=$(forger "$p" 5000)
+sleep 0.5
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${motion[@]}" --lockstep \
+  --json > "$dir/serve.json"
+wait "$client"
+kill "$pid" 2> /dev/null
+wait "$pid" 2> /dev/null
+check "flood: the client reached the target" test "$(field "$dir/drive.json" reached)" = True
+check "flood: no late packet, no stop" bash -c "test $(field "$dir/serve.json" late_packets) = 0 && test $(field "$dir/serve.json" stops) = 0"
+check "flood: the same final state as twin plan, to the last digit" python3 -c "
+import json
+a = json.load(open('$dir/serve.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
+c = json.load(open('$dir/drive.json'))['final_position']
+assert a == b, (a, b)
+assert all(abs(c[k] - b[k]) < 1e-5 for k in b), (c, b)  # the robot's own report (six decimals on the wire)"
+check "flood: the forgeries counted and ignored" python3 -c "
+import json; d = json.load(open('$dir/drive.json')); i = d['ignored']
+assert d['robot'] == '127.0.0.1:$robot_port', d['robot']
+assert i['not_allowed'] + i['other_sender'] > 500 and d['ignored_datagrams'] == sum(i.values()), d"
+
+# Without --robot, the first <Rob> in the motion's pose is the robot: forgeries
+# in other poses and junk, from before the robot starts, are ignored.
+p=$((port + 14))
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --json > "$dir/drive2.json" &
+client=$!
+bound "$p"
+pid=$(python3 - "$p" << 'PY' > /dev/null 2>&1 & echo $!
+import random, socket, sys, time
+rng = random.Random(11); s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); port = int(sys.argv[1])
+while True:
+    for _ in range(5):
+        q = [rng.uniform(-180, 180) for _ in range(6)]
+        d = ('<Rob Type="KUKA"><AIPos %s/><EIPos E1="%.3f"/><IPOC>%d</IPOC></Rob>' % (
+            " ".join('A%d="%.6f"' % (i + 1, v) for i, v in enumerate(q)), rng.uniform(-4000, 0), rng.randrange(1 << 40)))
+        s.sendto(d.encode() if rng.random() < 0.8 else b"<Rob>", ("127.0.0.1", port))
+    time.sleep(0.001)
+PY
+)
+sleep 0.5
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --lockstep --json > "$dir/serve2.json"
+wait "$client"
+kill "$pid" 2> /dev/null
+wait "$pid" 2> /dev/null
+check "flood, first in pose: reached" test "$(field "$dir/drive2.json" reached)" = True
+check "flood, first in pose: the same final state as twin plan" python3 -c "
+import json
+a = json.load(open('$dir/serve2.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
+assert a == b, (a, b)"
+check "flood, first in pose: forgeries counted" python3 -c "
+import json; i = json.load(open('$dir/drive2.json'))['ignored']; print(i); assert i['not_in_pose'] > 100 and i['other_sender'] > 100, i"
+}
+
+section_dead_robot() {
+# The robot dies mid-motion (kill -9) while junk keeps arriving: the client
+# reports a stop within its silence timeout, with the robot's last pose.
+local p=$((port + 15))
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --silence 1 --json \
+  > "$dir/dead.json" &
+client=$!
+bound "$p"
+pid=$(forger "$p" 1000)
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --json > /dev/null &
+robot=$!
+sleep 1.5
+kill -9 "$robot"
+killed=$(date +%s.%N)
+wait "$client"
+ended=$(date +%s.%N)
+kill "$pid" 2> /dev/null
+wait "$pid" 2> /dev/null
+wait "$robot" 2> /dev/null
+check "dead robot: not reached" test "$(field "$dir/dead.json" reached)" = False
+check "dead robot: a stop reported" test "$(field "$dir/dead.json" stops)" = 1
+check "dead robot: within the 1 s silence timeout (+1 s), not kept waiting by junk" \
+  python3 -c "assert $ended - $killed < 2.0, $ended - $killed"
+check "dead robot: the final position is the robot's, mid-motion" python3 -c "
+import json; q = json.load(open('$dir/dead.json'))['final_position']; assert -135 < q['A2'] < -20, q"
+
+# A robot that goes on reporting but never moves (python, in lock-step): the
+# client ends with Stop and reports the halt with the robot's pose.
+p=$((port + 11))
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --json > "$dir/held.json" &
+client=$!
+bound "$p"
+python3 - "$p" > "$dir/held_robot.txt" << 'PY'
+import re, socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.settimeout(5)
+ipoc, answers, ended_by = 1000, 0, "silence"
+while True:
+    s.sendto(b'<Rob Type="KUKA"><AIPos A1="0" A2="-135" A3="48" A4="-180" A5="-35" A6="30"/><EIPos E1="-4000"/>'
+             b'<Delay D="0"/><IPOC>%d</IPOC></Rob>' % ipoc, ("127.0.0.1", int(sys.argv[1])))
+    try: data = s.recv(65536)
+    except socket.timeout: break
+    answers += 1
+    if re.search(rb"<Stop>(1|TRUE)</Stop>", data): ended_by = "client stop"; break
+    ipoc += 4
+print(ended_by, answers)
+PY
+wait "$client"
+check "held robot: the client does not report success" test "$(field "$dir/held.json" reached)" = False
+check "held robot: ... but a stop, with the robot's pose" python3 -c "
+import json; d = json.load(open('$dir/held.json'))
+assert d['stops'] == 1 and 'stopped following' in d['stop_reasons'][0], d
+assert d['final_position']['A2'] == -135, d['final_position']"
+# From rest, the commands leave the 1 deg tolerance after about 40 cycles, and the
+# robot leaves the 50-cycle window's range about 50 cycles later.
+check "held robot: Stop within about 100 cycles" python3 -c "
+ended_by, answers = open('$dir/held_robot.txt').read().strip().rsplit(' ', 1); assert ended_by == 'client stop' and int(answers) < 120, (ended_by, answers)"
 }
 
 # A misbehaving client (python, on loopback): each reply is late in its own way,

@@ -22,6 +22,7 @@
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"
+#include "twin/rsi/robot_lock.hpp"
 #include "twin/rsi/udp.hpp"
 
 namespace twin::app {
@@ -245,22 +246,53 @@ std::optional<std::vector<double>> adopted_start(const ClosedLoopSpec& spec, con
 
 }  // namespace
 
+namespace {
+
+// A <Rob> sender that keeps standing in another pose: a robot, not noise.
+constexpr int kRefusedInARow = 25;
+
+rsi::RobotLock::Options lock_options(const std::string& robot) {
+  rsi::RobotLock::Options options;
+  if (!robot.empty())
+    options.allowed = rsi::Endpoint::parse(robot.find(':') == std::string::npos ? robot + ":0" : robot, "--robot");
+  return options;
+}
+
+std::string describe_halt(const SensorClient::Halt& h) {
+  char text[300];
+  std::snprintf(text, sizeof text,
+                "the robot stopped following the commands: it reports %s = %.4f, the commands swept %.4f..%.4f "
+                "(widened by the following tolerance)",
+                models::axis_name(h.axis), h.reported, h.low, h.high);
+  return text;
+}
+
+}  // namespace
+
 nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::Endpoint&)>& listening) {
   finish_motion_options(&o->motion);
   o->spec.motion = o->motion.spec;
   validate(o->spec);
   if (o->quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
+  if (!(o->silence_s > 0 && o->silence_s <= 3600)) throw std::invalid_argument("--silence: expected 0 < s <= 3600");
+  if (!(o->connect_s > 0 && o->connect_s <= 86400))
+    throw std::invalid_argument("--connect-timeout: expected 0 < s <= 86400");
+  rsi::RobotLock lock(lock_options(o->robot));
   const rsi::RsiConfig config = rsi::read_config_or_example(o->config);
-  rsi::UdpSocket socket(rsi::Endpoint::parse(o->listen, "--listen"));
-  if (listening) listening(socket.local());
+  const rsi::Endpoint listen_at = rsi::Endpoint::parse(o->listen, "--listen");
   ensure_models(o->spec);
   const models::RobotDescription robot = models::load_default_robot();
   auto plan = std::make_unique<StreamingPlanner>(robot, o->spec);
   SensorClient::Options client_options;
   client_options.relative = o->relative;
   client_options.settle_cycles = o->settle_cycles + 8;  // + the controller's latency
+  client_options.following = o->following;
   auto client = std::make_unique<SensorClient>(config, plan.get(), client_options);
   MessageLog log(o->log);
+  // Bound once ready to answer: nothing (a flood, a robot early) queues up
+  // while the models load and the plan is built.
+  rsi::UdpSocket socket(listen_at);
+  if (listening) listening(socket.local());
   char in[rsi::kMaxDatagram + 1], out[rsi::kMaxDatagram];
   JointVector measured = plan->start();
   int cycles = 0, robot_late = 0;
@@ -269,57 +301,94 @@ nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::En
   compute_us.reserve(1 << 20);
   arrival_us.reserve(1 << 20);
   Clock::time_point last_arrival{};
-  std::string ended_by, restart_note;
+  std::string ended_by, restart_note, refused_pose;
+  const auto seconds = [](double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
   enter_realtime(o->rt_priority);
   const auto t0 = Clock::now();
+  // Only the robot's own <Rob>s move this deadline: junk and forgers never keep
+  // a client waiting for a robot that is gone.
+  auto deadline = t0 + seconds(o->connect_s);
+  // The robot's <Rob> of this cycle, when `from` sent it: a parsed message, from
+  // the robot's address and port, with an IPOC past the last one.
+  const auto robot_message = [&](long got, const rsi::Endpoint& from, rsi::RobotMessage* rob) {
+    if (got <= 0 || lock.sender(from) != rsi::RobotLock::Verdict::kRobot) return false;
+    if (got > static_cast<long>(rsi::kMaxDatagram) ||
+        rsi::parse_robot_message(std::string_view(in, got), rob) != rsi::ParseStatus::kOk) {
+      ++lock.counts().unparsed;  // older RSI's empty first packet, or unanswerable: late
+      return false;
+    }
+    return !lock.locked() || lock.ipoc(rob->ipoc) == rsi::RobotLock::Verdict::kRobot;
+  };
+  const auto log_robot = [&](long got) { log.add(micros(t0, Clock::now()) * 1e-6, "<rob", in, got); };
   while (!client->stop_sent()) {
     if (o->quit_after > 0 && cycles >= o->quit_after) {
       ended_by = "quit after " + std::to_string(cycles) + " cycles (--quit-after)";
       break;
     }
-    rsi::Endpoint from;
-    long got = socket.receive(in, rsi::kMaxDatagram, &from, static_cast<long>(o->silence_s * 1e6));
-    if (got == 0) {
-      ended_by = "the robot went silent";
+    const long wait = static_cast<long>(micros(Clock::now(), deadline));
+    if (wait <= 0) {
+      ended_by = lock.locked() ? "the robot went silent" : "no robot";
       break;
     }
-    if (got < 0 || got > static_cast<long>(rsi::kMaxDatagram)) continue;
-    auto arrival = Clock::now();
-    log.add(micros(t0, arrival) * 1e-6, "<rob", in, got);
+    rsi::Endpoint from;
+    // 0 is a timeout or an empty datagram: either way the deadline decides.
+    const long got = socket.receive(in, rsi::kMaxDatagram, &from, wait);
     rsi::RobotMessage rob;
-    const rsi::ParseStatus status = rsi::parse_robot_message(std::string_view(in, got), &rob);
-    if (status != rsi::ParseStatus::kOk) continue;  // older RSI's empty first packet, or unanswerable: late
-    if (cycles == 0) {
-      // Set-up, once, off the cycle path: plan from where the robot stands.
-      if (const auto start_kuka = adopted_start(o->spec, plan->start(), reported_pose(rob, plan->start()))) {
+    if (!robot_message(got, from, &rob)) continue;
+    auto arrival = Clock::now();
+    if (!lock.locked()) {
+      // Set-up, once, off the cycle path: the first <Rob> in the motion's pose
+      // is the robot's; plan from where it stands.
+      std::optional<std::vector<double>> start_kuka;
+      try {
+        start_kuka = adopted_start(o->spec, plan->start(), reported_pose(rob, plan->start()));
+      } catch (const std::runtime_error& e) {
+        refused_pose = e.what();
+        if (lock.refuse(from, rob.ipoc) >= kRefusedInARow) throw;
+        continue;
+      }
+      lock.lock(from, rob.ipoc);
+      log_robot(got);
+      if (start_kuka) {
         o->spec.motion.start_kuka = *start_kuka;
         client.reset();
         plan = std::make_unique<StreamingPlanner>(robot, o->spec);
         client = std::make_unique<SensorClient>(config, plan.get(), client_options);
         restart_note = "planned from the robot's pose at RSI start, not --start";
         std::fprintf(stderr, "drive: %s\n", restart_note.c_str());
-        // Robots that came in meanwhile are past; answer the newest one.
+        // The robot's <Rob>s that came in meanwhile are past; answer its newest one.
         rsi::RobotMessage newer;
-        for (long more; (more = socket.receive(in, rsi::kMaxDatagram, &from, 0)) > 0;) {
-          if (more <= static_cast<long>(rsi::kMaxDatagram) &&
-              rsi::parse_robot_message(std::string_view(in, more), &newer) == rsi::ParseStatus::kOk) {
+        for (long more; (more = socket.receive(in, rsi::kMaxDatagram, &from, 0)) > 0;)
+          if (robot_message(more, from, &newer)) {
+            log_robot(more);
             rob = newer;
             arrival = Clock::now();
           }
-        }
       }
+    } else {
+      log_robot(got);
     }
+    deadline = arrival + seconds(o->silence_s);
     if (cycles > 0) arrival_us.push_back(micros(last_arrival, arrival));
     last_arrival = arrival;
     robot_late = static_cast<int>(rob.delay);
     measured = reported_pose(rob, measured);
     const size_t n = client->answer(rob, out, sizeof out);
-    socket.send_to(from, out, n);
+    socket.send_to(lock.robot(), out, n);
     compute_us.push_back(micros(arrival, Clock::now()));
     log.add(micros(t0, Clock::now()) * 1e-6, "sen>", out, n);
     ++cycles;
   }
-  if (client->stop_sent()) ended_by = "motion done";
+  if (!lock.locked()) {
+    // Nothing was answered: a robot in another pose, or none at all.
+    if (!refused_pose.empty()) throw std::runtime_error(refused_pose);
+    char why[160];
+    std::snprintf(why, sizeof why, "no robot sent a <Rob> in the motion's pose within %g s (--connect-timeout)",
+                  o->connect_s);
+    throw std::runtime_error(why);
+  }
+  const bool halted = client->halt().halted;
+  if (client->stop_sent()) ended_by = halted ? "the robot stopped following" : "motion done";
   const JointVector& target = plan->target();
   double final_error = 0;
   for (int axis : o->spec.motion.joints)
@@ -327,12 +396,15 @@ nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::En
   std::vector<double> jitter;
   for (double a : arrival_us) jitter.push_back(std::abs(a - 4000));
   const Percentiles c = percentiles(compute_us), j = percentiles(jitter);
-  const bool reached = client->stop_sent() && plan->finished_at() > 0 && final_error < 1e-3;
+  const bool reached = client->stop_sent() && !halted && plan->finished_at() > 0 && final_error < 1e-3;
   // The client sees no controlled stop itself: a robot that goes silent before the
-  // motion is done has stopped (a Limiter violation or an RSI timeout on its side).
+  // motion is done, or stops following it, has stopped (a Limiter violation or
+  // an RSI timeout on its side).
   nlohmann::json stop_reasons = nlohmann::json::array();
-  if (!client->stop_sent() && cycles > 0 && ended_by == "the robot went silent")
+  if (halted) stop_reasons.push_back(describe_halt(client->halt()));
+  if (!client->stop_sent() && ended_by == "the robot went silent")
     stop_reasons.push_back("the robot stopped sending before the motion was done");
+  const rsi::RobotLock::Counts& ignored = lock.counts();
   const nlohmann::json summary = {
       {"reached", reached},
       {"stops", stop_reasons.size()},
@@ -343,8 +415,16 @@ nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::En
       {"final_position", kuka_pose(measured)},
       {"start", kuka_pose(plan->start())},
       {"restart", restart_note},
+      {"robot", lock.robot().str()},
       {"cycles", cycles},
       {"late_packets", robot_late},
+      {"ignored_datagrams", ignored.ignored()},
+      {"ignored",
+       {{"other_sender", ignored.other_sender},
+        {"stale_ipoc", ignored.stale_ipoc},
+        {"not_allowed", ignored.not_allowed},
+        {"unparsed", ignored.unparsed},
+        {"not_in_pose", ignored.not_in_pose}}},
       {"cycle_us_p50", c.p50},
       {"cycle_us_p99", c.p99},
       {"cycle_us_max", c.max},
@@ -403,6 +483,17 @@ void register_rsi_endpoints(CLI::App& app) {
     add_closed_loop_options(cmd, &o->spec, true);
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
     cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
+    cmd->add_option("--robot", o->robot,
+                    "the robot's ADDR or ADDR:PORT; only it is answered (default: the first sender in the motion's pose)");
+    cmd->add_option("--silence", o->silence_s, "s without a <Rob> from the robot before it counts as stopped")
+        ->capture_default_str();
+    cmd->add_option("--connect-timeout", o->connect_s, "s to wait for the robot's first <Rob> in the motion's pose")
+        ->capture_default_str();
+    cmd->add_option("--follow-tolerance", o->following.tolerance,
+                    "deg (E1: mm) the robot may lag outside the range of the recent commands before it counts as stopped")
+        ->capture_default_str();
+    cmd->add_option("--follow-window", o->following.window_cycles, "cycles of commands the robot's pose is checked against")
+        ->capture_default_str();
     cmd->add_option("--rt-priority", o->rt_priority, "answer at this SCHED_FIFO priority, memory locked (0 = off)")
         ->capture_default_str();
     cmd->add_option("--quit-after", o->quit_after, "stop answering after this many cycles, sending no Stop (a crash)");

@@ -10,6 +10,7 @@
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
+#include "twin/planner/following_monitor.hpp"
 #include "twin/rsi/udp.hpp"
 
 namespace twin::app {
@@ -34,17 +35,24 @@ nlohmann::json run_serve(const ServeOptions& options);
 
 struct DriveOptions {
   std::string config, listen, log;  // config empty: the built-in example
+  // The robot's address, "ADDR" or "ADDR:PORT"; empty: the first sender whose
+  // <Rob> stands in the motion's pose becomes the robot (see rsi::RobotLock).
+  std::string robot;
   MotionOptions motion;
   ClosedLoopSpec spec;
   bool relative = false;
   int settle_cycles = 50;
-  double silence_s = 5;
+  double silence_s = 5;     // once locked: no <Rob> of the robot's for this long is a stop
+  double connect_s = 60;    // before: no robot in the motion's pose for this long ends the run
+  planner::FollowingMonitor::Options following;
   int quit_after = 0;  // > 0: stop answering after this many cycles, without Stop (a crash)
   int rt_priority = 0;
   bool json = false;
 };
-// Answers the robot until the motion is done (or it goes silent); returns the
-// keys of `twin plan --json` plus the RSI statistics. `listening` is called with
+// Answers the robot until the motion is done, it goes silent or it stops
+// following; returns the keys of `twin plan --json` plus the RSI statistics and
+// the datagrams ignored (other senders, stale IPOCs). Only the robot's own
+// <Rob>s step the plan, reset the silence timer and give the final state. `listening` is called with
 // the bound address once the socket is open (port 0 picks a free one).
 nlohmann::json run_drive(DriveOptions* options, const std::function<void(const rsi::Endpoint&)>& listening = {});
 
