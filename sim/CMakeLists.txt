@@ -3,9 +3,12 @@ add_library(twin_sim
   src/twin.cpp
   src/kr_c4.cpp
   src/experiment.cpp
-  src/rsi_mode.cpp)
+  src/rsi_mode.cpp
+  src/cell.cpp
+  src/truth.cpp)
 target_include_directories(twin_sim PUBLIC include)
 target_link_libraries(twin_sim PUBLIC twin_limiter twin_models)
+target_link_libraries(twin_sim PRIVATE nlohmann_json::nlohmann_json)
 
-twin_add_test(sim_test tests/ptp_test.cpp tests/ptp_reference_test.cpp tests/twin_test.cpp tests/rsi_mode_test.cpp)
+twin_add_test(sim_test tests/ptp_test.cpp tests/ptp_reference_test.cpp tests/twin_test.cpp tests/rsi_mode_test.cpp tests/cell_test.cpp)
 target_link_libraries(sim_test PRIVATE twin_sim)

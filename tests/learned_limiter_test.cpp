@@ -14,7 +14,9 @@
 #include "twin/limiter/learned_limiter.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/limiter/training.hpp"
+#include "twin/sim/truth.hpp"
 #include "twin/sim/experiment.hpp"
+#include "twin/sim/truth.hpp"
 #include "twin/sim/ptp.hpp"
 #include "twin/sim/twin.hpp"
 
@@ -250,12 +252,14 @@ TEST_F(LearnedLimiter, TheLearnedLimitsFollowTheReferenceAlongASynchronizedMotio
 
 TEST_F(LearnedLimiter, ChosenByName) {
   const models::Payload p = models::barbell_payload(76);
-  sim::Twin twin(robot(), p);
-  EXPECT_STREQ(sim::make_limiter("reference", twin.model(), robot(), p)->name(), "reference");
-  EXPECT_STREQ(sim::make_limiter("learned:" + models_dir(), twin.model(), robot(), p)->name(), "learned");
-  for (const std::string bad : {"physics", "learned:", "learned:/nonexistent/folder"}) {
+  const auto named = [&](const std::string& name) {
+    return sim::Truth(sim::parse_truth(name, "--limiter"), robot(), p).limiter().name();
+  };
+  EXPECT_STREQ(named("reference"), "reference");
+  EXPECT_STREQ(named("learned:" + models_dir()), "learned");
+  for (const std::string bad : {"physics", "learned:", "learned:/nonexistent/folder", "cell:/nonexistent.json"}) {
     try {
-      sim::make_limiter(bad, twin.model(), robot(), p);
+      named(bad);
       ADD_FAILURE() << bad;
     } catch (const std::invalid_argument& e) {
       EXPECT_EQ(std::string(e.what()).rfind("--limiter", 0), 0u) << e.what();

@@ -21,6 +21,7 @@
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/planner/safe_brake.hpp"
 #include "twin/planner/thesis_planners.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
 namespace {
@@ -39,9 +40,9 @@ struct Profile {
 Profile record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
                        const std::string& truth_spec, const sim::JointVector& start, const sim::JointVector& target) {
   const models::Payload payload = models::barbell_payload(motion.payload_kg, motion.disc_offset_m);
-  sim::Twin twin(robot, payload);
-  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(truth_spec, twin.model(), robot, payload);
-  sim::KrC4 controller(twin, *truth);
+  sim::Truth truth(sim::parse_truth(truth_spec), robot, payload);
+  sim::Twin& twin = truth.twin();
+  sim::KrC4 controller(twin, truth.limiter());
   sim::ProgramOptions program;
   program.rest_cycles = 0;
   const sim::ProgramResult run = controller.run(start, {target}, program);
@@ -160,10 +161,9 @@ JointVector wire_correction(const JointVector& start, const JointVector& command
 void validate(const ClosedLoopSpec& spec) {
   if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
     throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
-  if (spec.truth != "reference" && !(spec.truth.rfind("learned:", 0) == 0 && spec.truth.size() > 8))
-    throw std::invalid_argument("--truth: expected reference or learned:DIR, got \"" + spec.truth + "\"");
-  if (spec.truth != "reference") try {
-      limiter::load_envelope_set(spec.truth.substr(8));
+  const sim::TruthSpec truth = sim::parse_truth(spec.truth);
+  if (truth.kind == sim::TruthSpec::Kind::kLearned) try {
+      limiter::load_envelope_set(truth.path);
     } catch (const std::exception& e) {
       throw std::invalid_argument(std::string("--truth: ") + e.what());
     }
@@ -172,8 +172,9 @@ void validate(const ClosedLoopSpec& spec) {
 
 struct StreamingPlanner::Parts {
   Profile recorded;
-  std::unique_ptr<sim::Twin> bounds_twin;  // the planner's own copy of the physics model
-  std::unique_ptr<limiter::Limiter> truth;  // the twin's Limiter: safe-brake's oracle
+  // The truth's own Limiter: safe-brake's oracle (--bounds oracle), a yardstick
+  // that knows what no real cell tells.
+  std::unique_ptr<sim::Truth> oracle;
   std::unique_ptr<limiter::LearnedLimiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
   std::unique_ptr<planner::Planner> plan;
@@ -192,12 +193,11 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
   p.recorded = record_profile(robot, spec.motion, spec.truth, start_, target_);
   ptp_time_ = (p.recorded.states.size() - 1) * 0.004;
-  p.bounds_twin = std::make_unique<sim::Twin>(robot, payload);
-  p.truth = sim::make_limiter(spec.truth, p.bounds_twin->model(), robot, payload);
+  p.oracle = std::make_unique<sim::Truth>(sim::parse_truth(spec.truth), robot, payload);
   const std::vector<int>& axes = spec.motion.joints;
   if (ours) {
     if (spec.bounds == "oracle") {
-      p.source = std::make_unique<planner::LimiterBounds>(*p.truth);
+      p.source = std::make_unique<planner::LimiterBounds>(p.oracle->limiter());
     } else {
       p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
@@ -263,15 +263,17 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.ptp_time = plan.ptp_time();
   // The twin in RSI mode, its truth the reference Limiter or a learned one (a
   // replayed cell's, programmed with this motion).
-  sim::Twin twin(robot, payload);
-  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(spec.truth, twin.model(), robot, payload);
+  sim::Truth truth_side(sim::parse_truth(spec.truth), robot, payload);
+  sim::Twin& twin = truth_side.twin();
+  limiter::Limiter* truth = &truth_side.limiter();
   // The executed motion against the truth.
-  const std::unique_ptr<limiter::Limiter> judge = sim::make_limiter(spec.truth, twin.model(), robot, payload);
-  for (limiter::Limiter* l : {truth.get(), judge.get()})
+  const std::unique_ptr<limiter::Limiter> judge = truth_side.make_limiter();
+  for (limiter::Limiter* l : {truth, judge.get()})
     if (const limiter::Status st = l->begin_motion(start, target); st != limiter::Status::kOk)
       throw std::runtime_error("--truth " + spec.truth + ": " + limiter::to_string(st) + " for this motion");
   sim::RsiModeOptions rsi = spec.rsi;
   rsi.seed = spec.motion.seed;
+  truth_side.apply(&rsi);
   sim::RsiController controller(twin, *truth, rsi);
   controller.start(start);
 
@@ -318,6 +320,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   for (size_t k = 3; k < commands.size(); ++k) {
     limiter::LimiterInput li;
     li.q = commands[k];
+    for (int i = 0; i < kAxes; ++i) li.v[i] = (commands[k][i] - commands[k - 1][i]) / dt;
     limiter::Limits lim;
     if (judge->limits(li, &lim) != limiter::Status::kOk) continue;
     for (int axis : axes) {

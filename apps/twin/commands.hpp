@@ -20,6 +20,7 @@ namespace twin::app {
 
 void register_record(CLI::App& app);
 void register_record_grid(CLI::App& app);
+void register_cell(CLI::App& app);
 void register_demo(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_model(CLI::App& app);
@@ -65,15 +66,16 @@ struct PeaksRequest {
 nlohmann::json write_peaks(const PeaksRequest& request);
 
 // The thesis's grid (table 2-7) for `joints`, or the extended set (see
-// record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads; files already there
-// are kept (resumable). Progress on stderr.
+// record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads under `truth`
+// (sim/truth.hpp); files already there from the same truth are kept (resumable),
+// files of another truth are recorded again. Progress on stderr.
 struct GridSummary {
   size_t experiments = 0, recorded = 0;
   double wall_s = 0;
 };
 enum class GridKind { kThesis, kExtended };
 GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs,
-                        GridKind kind = GridKind::kThesis);
+                        GridKind kind = GridKind::kThesis, const std::string& truth = "reference");
 
 // Commands run inside CLI11 callbacks; they report their status here.
 int exit_code();
@@ -115,10 +117,14 @@ std::vector<std::string> split_text(const std::string& text, char separator);
 // The options `twin record` and later motion commands share.
 struct MotionOptions {
   std::string joints = "A1";
+  std::string truth;  // --truth: the cell the twin plays; becomes spec.limiter
   sim::ExperimentSpec spec;
 };
-void add_motion_options(CLI::App* cmd, MotionOptions* options);
-// Fills options->spec.joints from options->joints.
+// `with_truth`: also --truth (the commands whose closed loop has its own, and
+// `twin model`, which compares against it, take it elsewhere).
+void add_motion_options(CLI::App* cmd, MotionOptions* options, bool with_truth = true);
+// Fills options->spec.joints from options->joints, and spec.limiter from --truth
+// (refused beside --limiter: both name the controller's Limiter).
 void finish_motion_options(MotionOptions* options);
 
 // The options `twin train`, `twin evaluate` and the commands that host a learned

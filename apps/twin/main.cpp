@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   twin::app::register_demo(app);
   twin::app::register_bench(app);
   twin::app::register_model(app);
+  twin::app::register_cell(app);
   twin::app::register_learning(app);
   twin::app::register_plan(app);
   twin::app::register_plan_grid(app);

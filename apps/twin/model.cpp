@@ -2,6 +2,7 @@
 // and what a Limiter (--limiter) allows for the motion against what the reference
 // allows along its path.
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -10,9 +11,12 @@
 #include "twin/limiter/recording.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/sim/cell.hpp"
 #include "twin/sim/experiment.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
+namespace fs = std::filesystem;
 namespace {
 
 // Poses along the motion at which the reference is asked (start and target included).
@@ -32,10 +36,11 @@ void print_limits(const char* label, const limiter::AxisLimits& l, int axis) {
 // The chosen Limiter's limits for the motion start -> target beside the
 // reference's smallest along the straight joint path: a learned Limiter above the
 // latter lets a planner that trusts it run into the monitor.
-nlohmann::json motion_limits(const std::string& spec, const mjModel* model, const models::RobotDescription& robot,
+nlohmann::json motion_limits(const std::string& spec, const models::RobotDescription& robot,
                              const models::Payload& payload, const sim::JointVector& start,
-                             const sim::JointVector& target, limiter::ReferenceLimiter* reference, bool print) {
-  const std::unique_ptr<limiter::Limiter> chosen = sim::make_limiter(spec, model, robot, payload);
+                             const sim::JointVector& target, limiter::Limiter* reference, bool print) {
+  sim::Truth chosen_side(sim::parse_truth(spec, "--limiter"), robot, payload);
+  limiter::Limiter* chosen = &chosen_side.limiter();
   if (const limiter::Status st = chosen->begin_motion(start, target); st != limiter::Status::kOk)
     throw std::runtime_error("--limiter " + spec + ": " + limiter::to_string(st) + " for this motion");
   limiter::Limits smallest, allowed;
@@ -44,7 +49,8 @@ nlohmann::json motion_limits(const std::string& spec, const mjModel* model, cons
     const double f = static_cast<double>(k) / (kPathPoses - 1);
     for (int i = 0; i < models::kAxes; ++i) input.q[i] = start[i] + f * (target[i] - start[i]);
     limiter::Limits at, ours;
-    reference->limits(input, &at);
+    if (const limiter::Status st = reference->limits(input, &at); st != limiter::Status::kOk)
+      throw std::runtime_error(std::string("the truth's Limiter: ") + limiter::to_string(st) + " along the motion");
     if (const limiter::Status st = chosen->limits(input, &ours); st != limiter::Status::kOk)
       throw std::runtime_error("--limiter " + spec + ": " + limiter::to_string(st) + " along the motion");
     for (int i = 0; i < models::kAxes; ++i) {
@@ -78,10 +84,14 @@ void register_model(CLI::App& app) {
   struct Options {
     MotionOptions motion;
     std::string mjcf;
+    std::string truth = "reference";
     bool json = false;
   };
   auto* o = new Options;
-  add_motion_options(cmd, &o->motion);
+  add_motion_options(cmd, &o->motion, false);
+  cmd->add_option("--truth", o->truth,
+                  "the cell whose limits are printed: reference or cell:FILE (twin cell); --limiter is compared to it")
+      ->capture_default_str();
   cmd->add_option("--mjcf", o->mjcf, "write the MJCF (robot + payload) to this file");
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
@@ -93,15 +103,19 @@ void register_model(CLI::App& app) {
       const models::Payload payload = models::barbell_payload(o->motion.spec.payload_kg, o->motion.spec.disc_offset_m);
       const std::string mjcf = models::make_mjcf(robot, payload);
       if (!o->mjcf.empty()) limiter::write_file_atomically(o->mjcf, mjcf);
-      const models::ModelPtr model = models::compile_mjcf(models::make_mjcf(robot, payload, {0.001, false}));
-      limiter::ReferenceLimiter reference(model.get(), robot);
+      const sim::TruthSpec truth_spec = sim::parse_truth(o->truth);
+      if (truth_spec.kind == sim::TruthSpec::Kind::kLearned)
+        throw std::invalid_argument("--truth: expected reference or cell:FILE (a learned Limiter goes in --limiter)");
+      sim::Truth truth(truth_spec, robot, payload);
+      auto& reference = static_cast<limiter::ReferenceLimiter&>(truth.limiter());
       limiter::LimiterInput input;
       input.q = start;
       limiter::Limits limits;
       const limiter::Status st = reference.limits(input, &limits);
       nlohmann::json axes = nlohmann::json::object();
-      if (!o->json) std::printf("reference limits at the start pose (%s), payload %g kg:\n", limiter::to_string(st),
-                                o->motion.spec.payload_kg);
+      if (!o->json)
+        std::printf("%s limits at the start pose (%s), payload %g kg:\n", truth_spec.key.c_str(), limiter::to_string(st),
+                    o->motion.spec.payload_kg);
       for (int i = 0; i < models::kAxes; ++i) {
         const auto& l = limits.axis[i];
         const double k = models::kuka_per_si(i);
@@ -114,12 +128,53 @@ void register_model(CLI::App& app) {
                       reference.last_physics().inertia[i], reference.last_physics().gravity[i]);
       }
       const nlohmann::json motion =
-          motion_limits(o->motion.spec.limiter, model.get(), robot, payload, start, target, &reference, !o->json);
+          motion_limits(o->motion.spec.limiter, robot, payload, start, target, &reference, !o->json);
       if (o->json)
-        std::cout << nlohmann::json{{"status", limiter::to_string(st)}, {"limits", axes}, {"motion", motion},
+        std::cout << nlohmann::json{{"status", limiter::to_string(st)}, {"truth", truth_spec.key}, {"limits", axes},
+                                    {"motion", motion},
                                     {"mjcf", o->mjcf}}
                          .dump()
                   << std::endl;
+    });
+  });
+}
+
+void register_cell(CLI::App& app) {
+  auto* cmd = app.add_subcommand("cell", "draw a random cell (a truth unlike the nominal model) or check a cell file");
+  struct Options {
+    std::uint64_t seed = 0;
+    double spread = 0.1;
+    std::string out, check;
+    bool json = false;
+  };
+  auto* o = new Options;
+  auto* random = cmd->add_option("--random", o->seed, "draw a cell with this seed (the same seed, the same bytes)");
+  cmd->add_option("--spread", o->spread, "how far from nominal: scales within 1 +- S (0..0.5)")->capture_default_str();
+  cmd->add_option("--out", o->out, "write the drawn cell here (never over an existing file)");
+  auto* check = cmd->add_option("--check", o->check, "read a cell file, print its key (its hash) and canonical form");
+  random->excludes(check);
+  cmd->add_flag("--json", o->json, "print one JSON summary line last");
+  cmd->callback([o, random, check] {
+    guarded("cell", [&] {
+      sim::Cell cell;
+      if (random->count() > 0) {
+        if (o->out.empty()) throw std::invalid_argument("--out: required with --random");
+        if (fs::exists(o->out)) throw std::invalid_argument("--out: " + o->out + " exists; it is not overwritten");
+        cell = sim::random_cell(o->seed, o->spread);
+        limiter::write_file_atomically(o->out, sim::write_cell(cell));
+      } else if (check->count() > 0) {
+        if (!o->out.empty()) throw std::invalid_argument("--out: only with --random");
+        cell = sim::read_cell(o->check);
+        if (!o->json) std::fputs(sim::write_cell(cell).c_str(), stdout);
+      } else {
+        throw std::invalid_argument("expected --random SEED --out FILE or --check FILE");
+      }
+      const std::string key = "cell:" + sim::cell_hash(cell);
+      if (o->json)
+        std::cout << nlohmann::json{{"key", key}, {"file", random->count() ? o->out : o->check}}.dump() << std::endl;
+      else if (random->count())
+        std::printf("cell: %s written (%s, spread %g, seed %llu)\n", o->out.c_str(), key.c_str(), o->spread,
+                    static_cast<unsigned long long>(o->seed));
     });
   });
 }

@@ -55,7 +55,8 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
   cmd->add_option("--truth", spec->truth,
-                  "the twin's Limiter (its monitor and the yardstick PTP): reference, or learned:DIR (a replayed cell)")
+                  "the cell the twin plays (its physics, Limiter, monitor and yardstick PTP): reference, cell:FILE (twin "
+                  "cell) or learned:DIR (a replayed cell's envelope)")
       ->capture_default_str();
   cmd->add_option("--latency", spec->rsi.latency_cycles, "RSI latency, cycles")->capture_default_str();
   cmd->add_flag("!--no-monitor", spec->rsi.monitor,
@@ -136,7 +137,7 @@ void register_plan(CLI::App& app) {
   auto* json = new bool(false);
   auto* trace = new std::string;
   auto* recording = new std::string;
-  add_motion_options(cmd, motion);
+  add_motion_options(cmd, motion, false);
   add_closed_loop_options(cmd, spec);
   cmd->add_option("--trace", *trace, "write every cycle (command, its derivatives, the true limits) to this CSV");
   cmd->add_option("--recording", *recording, "write the run's measured positions as a recording (twin render draws it)");

@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
 namespace fs = std::filesystem;
@@ -76,7 +77,7 @@ ProfileSummary summarize(const limiter::Recording& recording, int axis, const li
   return s;
 }
 
-void add_motion_options(CLI::App* cmd, MotionOptions* o) {
+void add_motion_options(CLI::App* cmd, MotionOptions* o, bool with_truth) {
   cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")
       ->capture_default_str();
   cmd->add_option("--pose", o->spec.pose, "thesis pose: transp, shorter, conf1, conf2")->capture_default_str();
@@ -92,9 +93,21 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o) {
   cmd->add_option("--limiter", o->spec.limiter,
                   "the controller's Limiter: reference (physics) or learned:DIR (a model folder of twin train)")
       ->capture_default_str();
+  if (with_truth)
+    cmd->add_option("--truth", o->truth,
+                    "the cell the twin plays: reference, cell:FILE (twin cell) or learned:DIR; as --limiter");
 }
 
-void finish_motion_options(MotionOptions* o) { o->spec.joints = parse_joints(o->joints); }
+void finish_motion_options(MotionOptions* o) {
+  o->spec.joints = parse_joints(o->joints);
+  if (o->truth.empty()) return;
+  if (o->spec.limiter != "reference")
+    throw std::invalid_argument("--truth and --limiter both name the controller's Limiter: give one");
+  const sim::TruthSpec truth = sim::parse_truth(o->truth, "--truth");  // its errors name --truth
+  if (truth.kind == sim::TruthSpec::Kind::kLearned) sim::Truth(truth, models::load_default_robot(), {});
+  o->spec.limiter = o->truth;
+  o->truth.clear();
+}
 
 namespace {
 
@@ -199,13 +212,32 @@ void progress_bar(size_t done, size_t total, double seconds) {
 }  // namespace
 
 GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs_wanted,
-                        GridKind kind) {
+                        GridKind kind, const std::string& truth) {
   if (jobs_wanted < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(jobs_wanted));
   const models::RobotDescription robot = models::load_default_robot();
-  const std::vector<GridJob> jobs = grid_jobs(dir, joints, seed, kind);
+  const sim::TruthSpec truth_spec = sim::parse_truth(truth);
+  std::vector<GridJob> jobs = grid_jobs(dir, joints, seed, kind);
+  for (GridJob& job : jobs) job.spec.limiter = truth;
+  // A file is the cache of its experiment only when it was recorded under this
+  // truth: a grid of another cell is recorded again, and said so.
+  size_t stale = 0;
+  const auto current = [&](const GridJob& job) {
+    if (!fs::exists(job.file)) return false;
+    try {
+      if (limiter::read_recording_meta(job.file).limiter == truth_spec.key) return true;
+    } catch (const std::runtime_error&) {
+      // Unreadable: recorded again.
+    }
+    ++stale;
+    return false;
+  };
+  std::vector<char> done_already(jobs.size());
+  for (size_t k = 0; k < jobs.size(); ++k) done_already[k] = current(jobs[k]);
+  if (stale > 0)
+    std::fprintf(stderr, "record-grid: %zu recordings in %s came from another truth than %s: recording them again\n",
+                 stale, dir.c_str(), truth_spec.key.c_str());
   // All there (the cache of an earlier run): nothing to do, nothing to show.
-  if (std::all_of(jobs.begin(), jobs.end(), [](const GridJob& job) { return fs::exists(job.file); }))
-    return {jobs.size(), 0, 0.0};
+  if (std::all_of(done_already.begin(), done_already.end(), [](char d) { return d != 0; })) return {jobs.size(), 0, 0.0};
   std::atomic<size_t> next{0}, done{0}, recorded{0};
   std::mutex report;
   std::string first_error;
@@ -215,7 +247,7 @@ GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, 
     for (size_t k; (k = next++) < jobs.size();) {
       const GridJob& job = jobs[k];
       // Resumable: a file exists only once complete (written then renamed).
-      if (!fs::exists(job.file)) {
+      if (!done_already[k]) {
         try {
           record_one(robot, job.spec, job.file);
           ++recorded;
@@ -262,10 +294,13 @@ void register_record_grid(CLI::App& app) {
     std::uint64_t seed = 1;
     int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     bool extended = false;
+    std::string truth = "reference";
     bool json = false;
   };
   auto* o = new Options;
   cmd->add_option("--out", o->out, "output folder (one sub-folder per axis)")->required();
+  cmd->add_option("--truth", o->truth, "the cell the twin plays: reference, cell:FILE (twin cell) or learned:DIR")
+      ->capture_default_str();
   cmd->add_option("--joint", o->joints, "axes to record")->capture_default_str();
   cmd->add_option("--seed", o->seed, "base seed (each file gets its own, from its place in the grid)")
       ->capture_default_str();
@@ -276,10 +311,10 @@ void register_record_grid(CLI::App& app) {
   cmd->callback([o] {
     guarded("record-grid", [&] {
       const GridSummary g = record_grid(o->out, parse_joints(o->joints), o->seed, o->jobs,
-                                        o->extended ? GridKind::kExtended : GridKind::kThesis);
+                                        o->extended ? GridKind::kExtended : GridKind::kThesis, o->truth);
       const nlohmann::json summary = {{"dir", o->out}, {"experiments", g.experiments}, {"recorded", g.recorded},
                                       {"skipped_existing", g.experiments - g.recorded}, {"wall_s", g.wall_s},
-                                      {"jobs", o->jobs}};
+                                      {"jobs", o->jobs}, {"truth", sim::parse_truth(o->truth).key}};
       if (o->json) std::cout << summary.dump() << std::endl;
       else
         std::printf("record-grid: %zu experiments in %s (%zu recorded, %zu already there), %.1f s\n", g.experiments,

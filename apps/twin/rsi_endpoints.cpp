@@ -24,6 +24,7 @@
 #include "twin/rsi/message.hpp"
 #include "twin/rsi/robot_lock.hpp"
 #include "twin/rsi/udp.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
 namespace {
@@ -82,12 +83,12 @@ nlohmann::json run_serve(const ServeOptions& o) {
   JointVector start, target;
   sim::validate(robot, o.motion.spec, &start, &target);
   const models::Payload payload = models::barbell_payload(o.motion.spec.payload_kg, o.motion.spec.disc_offset_m);
-  sim::Twin twin(robot, payload);
-  const std::unique_ptr<limiter::Limiter> truth = sim::make_limiter(o.motion.spec.limiter, twin.model(), robot, payload);
+  sim::Truth truth(sim::parse_truth(o.motion.spec.limiter, "--limiter"), robot, payload);
   sim::RsiModeOptions rsi_options;
   rsi_options.seed = o.motion.spec.seed;
   rsi_options.monitor_jitter = o.jitter;
-  sim::RsiController controller(twin, *truth, rsi_options);
+  truth.apply(&rsi_options);  // a cell's jitter and latency
+  sim::RsiController controller(truth.twin(), truth.limiter(), rsi_options);
   controller.start(start);
   MessageLog log(o.log);
   enter_realtime(o.rt_priority);
@@ -479,7 +480,7 @@ void register_rsi_endpoints(CLI::App& app) {
     auto* o = new DriveOptions;
     cmd->add_option("--config", o->config, "the cell's RSI Ethernet config XML (default: the shipped example, built in)");
     cmd->add_option("--listen", o->listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
-    add_motion_options(cmd, &o->motion);
+    add_motion_options(cmd, &o->motion, false);
     add_closed_loop_options(cmd, &o->spec, true);
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
     cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();

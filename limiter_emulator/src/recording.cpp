@@ -94,7 +94,9 @@ void write_recording(const std::string& path, const Recording& r) {
   write_file_atomically(path, text);
 }
 
-Recording read_recording(const std::string& path) {
+namespace {
+
+Recording read(const std::string& path, bool header_only) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open (" + std::strerror(errno) + ")");
   Recording r;
@@ -142,6 +144,7 @@ Recording read_recording(const std::string& path) {
       if (!missing.empty()) fail(path, n, "missing metadata \"# " + missing.front() + ": ...\" before the column line");
       if (!(m.dt_s > 0)) fail(path, n, "dt_s: expected a positive sample time");
       header_done = true;
+      if (header_only) return r;
       continue;
     }
     if (line.empty()) continue;
@@ -168,5 +171,11 @@ Recording read_recording(const std::string& path) {
   if (r.time_s.size() < 4) fail(path, n, "expected at least 4 samples, got " + std::to_string(r.time_s.size()));
   return r;
 }
+
+}  // namespace
+
+Recording read_recording(const std::string& path) { return read(path, false); }
+
+RecordingMeta read_recording_meta(const std::string& path) { return read(path, true).meta; }
 
 }  // namespace twin::limiter

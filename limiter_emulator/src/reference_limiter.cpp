@@ -15,6 +15,13 @@ bool ReferenceLimiter::Options::IsValid(std::string* why) const {
     if (why) *why = "gravity_credit: expected 0 <= x <= 1, got " + std::to_string(gravity_credit);
     return false;
   }
+  for (int i = 0; i < kAxes; ++i)
+    if (!(torque_speed_derating[i] >= 0 && torque_speed_derating[i] <= 0.9)) {
+      if (why)
+        *why = std::string("torque_speed_derating.") + models::axis_name(i) + ": expected 0..0.9, got " +
+               std::to_string(torque_speed_derating[i]);
+      return false;
+    }
   return true;
 }
 
@@ -36,7 +43,9 @@ Status ReferenceLimiter::limits(const LimiterInput& state, Limits* out) {
     const double gravity = physics_.gravity[i];
 
     const models::AxisData& axis = robot_.axes[i];
-    const double budget = options_.effort_share * axis.effort;
+    if (!std::isfinite(state.v[i])) return Status::kInvalidInput;
+    const double speed_share = std::min(1.0, std::abs(state.v[i]) / axis.rated_velocity);
+    const double budget = options_.effort_share * axis.effort * (1 - options_.torque_speed_derating[i] * speed_share);
     // Holding torque g > 0 means gravity resists + accelerations.
     const double resist_pos = gravity > 0 ? gravity : -options_.gravity_credit * -gravity;
     const double resist_neg = gravity < 0 ? -gravity : -options_.gravity_credit * gravity;

@@ -132,8 +132,12 @@ class Builder {
       Eigen::Matrix3d I;
       I << u.ixx, u.ixy, u.ixz, u.ixy, u.iyy, u.iyz, u.ixz, u.iyz, u.izz;
       const Eigen::Matrix3d R = to_eigen(u.origin.rotation).toRotationMatrix();
+      LinkInertialEdit edit;
+      if (const auto it = robot_.link_edits.find(link.name); it != robot_.link_edits.end()) edit = it->second;
       o << pad(depth + 1)
-        << inertial_element(u.mass, to_eigen(u.origin.position), R * I * R.transpose()) << "\n";
+        << inertial_element(u.mass * edit.mass_scale, to_eigen(u.origin.position) + edit.com_shift,
+                            edit.inertia_scale * (R * I * R.transpose()))
+        << "\n";
     }
     emit_visuals(o, link, depth + 1);
     if (link.name == "flange") {
@@ -161,7 +165,8 @@ class Builder {
     ax.normalize();
     o << pad(depth) << "<joint name=\"" << j.name << "\" type=\"" << (slide ? "slide" : "hinge")
       << "\" axis=\"" << vec(ax) << "\" range=\"" << num(a.lower) << " " << num(a.upper)
-      << "\" armature=\"" << num(a.armature) << "\" damping=\"" << num(a.damping) << "\"/>\n";
+      << "\" armature=\"" << num(a.armature) << "\" damping=\"" << num(a.damping) << "\""
+      << (a.frictionloss > 0 ? " frictionloss=\"" + num(a.frictionloss) + "\"" : std::string()) << "/>\n";
   }
 
   void emit_visuals(std::ostream& o, const urdf::Link& link, int depth) {

@@ -1,4 +1,5 @@
 #include "twin/sim/experiment.hpp"
+#include "twin/sim/truth.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -132,28 +133,13 @@ void validate(const models::RobotDescription& robot, const ExperimentSpec& spec,
   if (target_out) *target_out = target;
 }
 
-std::unique_ptr<limiter::Limiter> make_limiter(const std::string& spec, const mjModel* model,
-                                               const models::RobotDescription& robot, const models::Payload& payload) {
-  if (spec == "reference") return std::make_unique<limiter::ReferenceLimiter>(model, robot);
-  const std::string prefix = "learned:";
-  if (spec.rfind(prefix, 0) == 0 && spec.size() > prefix.size()) {
-    try {
-      return std::make_unique<limiter::LearnedLimiter>(robot, payload,
-                                                       limiter::load_envelope_set(spec.substr(prefix.size())));
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(std::string("--limiter: ") + e.what());
-    }
-  }
-  throw std::invalid_argument("--limiter: expected reference or learned:PATH, got \"" + spec + "\"");
-}
-
 ExperimentResult run_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec) {
   ExperimentResult out;
   validate(robot, spec, &out.start, &out.target);
   const models::Payload payload = models::barbell_payload(spec.payload_kg, spec.disc_offset_m);
-  Twin twin(robot, payload);
-  const std::unique_ptr<limiter::Limiter> limiter = make_limiter(spec.limiter, twin.model(), robot, payload);
-  KrC4 controller(twin, *limiter);
+  Truth truth(parse_truth(spec.limiter, "--limiter"), robot, payload);
+  Twin& twin = truth.twin();
+  KrC4 controller(twin, truth.limiter());
   ProgramOptions program;
   program.speed = spec.speed_percent / 100.0;
   out.program = controller.run(out.start, {out.target, out.start}, program);
@@ -174,7 +160,7 @@ ExperimentResult run_experiment(const models::RobotDescription& robot, const Exp
     m.target_kuka[i] = models::to_kuka(i, out.target[i]);
   }
   m.seed = spec.seed;
-  m.limiter = spec.limiter;
+  m.limiter = truth.spec().key;  // the truth it came from: caches are keyed on it
   m.model_hash = models::hash_text(robot.urdf_text);
   m.dt_s = twin.options().cycle;
   NoiseSource noise(spec.seed);

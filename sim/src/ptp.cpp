@@ -99,20 +99,12 @@ PtpMotion::PtpMotion(const JointVector& start, const JointVector& target, limite
   const int n = options_.path_samples;
   table_.resize(n);
   path_table_.resize(n);
-  for (int k = 0; k < n; ++k) {
-    const double s = static_cast<double>(k) / (n - 1);
-    limiter::LimiterInput input;
-    for (int i = 0; i < kAxes; ++i) input.q[i] = start[i] + s * delta_[i];
-    const limiter::Status st = limits.limits(input, &table_[k]);
-    if (st != limiter::Status::kOk) {
-      status_ = PtpStatus::kLimiterFailed;
-      error_ = std::string(limits.name()) + " limiter: " + limiter::to_string(st) + " at path point " +
-               std::to_string(k);
-      return;
-    }
+  path_fast_table_.resize(n);
+  // The path limits of one sample's axis limits (speed applied to them).
+  const auto along_path = [&](limiter::Limits* limits) {
     PathLimits path{kInf, kInf, kInf, kInf};
     for (int i = 0; i < kAxes; ++i) {
-      limiter::AxisLimits& lim = table_[k].axis[i];
+      limiter::AxisLimits& lim = limits->axis[i];
       lim.velocity *= options_.speed;
       lim.accel_pos *= options_.speed;
       lim.accel_neg *= options_.speed;
@@ -125,29 +117,58 @@ PtpMotion::PtpMotion(const JointVector& start, const JointVector& target, limite
       path.a_neg = std::min(path.a_neg, lim.accel_towards(-delta_[i]) / d);
       path.j = std::min(path.j, lim.jerk / d);
     }
-    path_table_[k] = path;
-    if (k == 0) weakest_ = path;
-    weakest_ = {std::min(weakest_.v, path.v), std::min(weakest_.a_pos, path.a_pos),
-                std::min(weakest_.a_neg, path.a_neg), std::min(weakest_.j, path.j)};
+    return path;
+  };
+  const auto weaker = [](const PathLimits& a, const PathLimits& b) {
+    return PathLimits{std::min(a.v, b.v), std::min(a.a_pos, b.a_pos), std::min(a.a_neg, b.a_neg), std::min(a.j, b.j)};
+  };
+  for (int k = 0; k < n; ++k) {
+    const double s = static_cast<double>(k) / (n - 1);
+    limiter::LimiterInput input;
+    for (int i = 0; i < kAxes; ++i) input.q[i] = start[i] + s * delta_[i];
+    limiter::Status st = limits.limits(input, &table_[k]);
+    if (st == limiter::Status::kOk) {
+      path_table_[k] = along_path(&table_[k]);
+      // The same pose at the path's velocity limit.
+      for (int i = 0; i < kAxes; ++i) input.v[i] = path_table_[k].v * delta_[i];
+      limiter::Limits fast;
+      st = limits.limits(input, &fast);
+      path_fast_table_[k] = along_path(&fast);
+      path_fast_table_[k].v = path_table_[k].v;
+    }
+    if (st != limiter::Status::kOk) {
+      status_ = PtpStatus::kLimiterFailed;
+      error_ = std::string(limits.name()) + " limiter: " + limiter::to_string(st) + " at path point " +
+               std::to_string(k);
+      return;
+    }
+    const PathLimits weakest_here = weaker(path_table_[k], path_fast_table_[k]);
+    weakest_ = k == 0 ? weakest_here : weaker(weakest_, weakest_here);
   }
 }
 
-PtpMotion::PathLimits PtpMotion::path_limits(double s) const {
+PtpMotion::PathLimits PtpMotion::path_limits(double s, double v) const {
   const int n = static_cast<int>(path_table_.size());
   const double x = std::clamp(s, 0.0, 1.0) * (n - 1);
   const int k = std::min(static_cast<int>(x), n - 2);
   const double w = x - k;
-  const PathLimits& p = path_table_[k];
-  const PathLimits& q = path_table_[k + 1];
-  return {p.v + w * (q.v - p.v), p.a_pos + w * (q.a_pos - p.a_pos), p.a_neg + w * (q.a_neg - p.a_neg),
-          p.j + w * (q.j - p.j)};
+  const auto at = [&](const std::vector<PathLimits>& table) {
+    const PathLimits& p = table[k];
+    const PathLimits& q = table[k + 1];
+    return PathLimits{p.v + w * (q.v - p.v), p.a_pos + w * (q.a_pos - p.a_pos), p.a_neg + w * (q.a_neg - p.a_neg),
+                      p.j + w * (q.j - p.j)};
+  };
+  const PathLimits rest = at(path_table_), fast = at(path_fast_table_);
+  const double share = std::clamp(std::abs(v) / rest.v, 0.0, 1.0);
+  return {rest.v, rest.a_pos + share * (fast.a_pos - rest.a_pos), rest.a_neg + share * (fast.a_neg - rest.a_neg),
+          rest.j + share * (fast.j - rest.j)};
 }
 
 double PtpMotion::braking_stop(double s, double v, double a) const {
   const double dt = options_.cycle / options_.pieces;
   PathState x{s, v, a};
   for (int step = 0; step < 100000; ++step) {
-    const PathLimits lim = path_limits(x.s);
+    const PathLimits lim = path_limits(x.s, x.v);
     // Rest, up to rounding (a velocity of 1e-20 would otherwise never end).
     if (x.v <= 1e-12 * lim.v) return x.s;
     const double u = braking_jerk(x.s, x.v, x.a, lim);
@@ -161,7 +182,7 @@ double PtpMotion::braking_stop(double s, double v, double a) const {
 
 bool PtpMotion::try_landing() {
   const double dt = options_.cycle / options_.pieces;
-  const PathLimits lim = path_limits(s_);
+  const PathLimits lim = path_limits(s_, v_);
   const double horizon = kMaxLandingCycles * dt;
   if (1 - s_ > v_ * horizon + std::abs(a_) * horizon * horizon / 2 + lim.j * horizon * horizon * horizon / 6)
     return false;
@@ -199,7 +220,8 @@ bool PtpMotion::try_landing() {
     PathState x{s_, v_, a_};
     for (int i = 0; i < n && feasible; ++i) {
       const double u = g[0][i] * y[0] + g[1][i] * y[1] + g[2][i] * y[2];
-      const PathLimits here = path_limits(x.s);
+      // The limits at the fastest the piece gets.
+      const PathLimits here = path_limits(x.s, x.v + std::max(0.0, x.a) * dt);
       feasible = std::abs(u) <= here.j * (1 + 1e-9);
       x = propagate(x, u, dt);
       feasible = feasible && x.a <= here.a_pos * (1 + 1e-9) && -x.a <= here.a_neg * (1 + 1e-9) &&
@@ -238,7 +260,7 @@ double PtpMotion::braking_jerk(double s, double v, double a, const PathLimits& l
   const double dt = options_.cycle / options_.pieces;
   // The braking limit where the piece ends, since the acceleration reached must
   // hold there.
-  const double a_neg_next = path_limits(s + v * dt).a_neg;
+  const double a_neg_next = path_limits(s + v * dt, v + std::max(0.0, a) * dt).a_neg;
   // Ramp the acceleration down (to at most the braking limit) ...
   const double u_down = std::max(-lim.j, (-a_neg_next - a) / dt);
   const PathState down = propagate({s, v, a}, u_down, dt);
@@ -266,7 +288,7 @@ double PtpMotion::next_jerk() {
     u = landing_[landing_next_++];
   } else if (braking_ && v_ > 0) {
     // Committed: the braking manoeuvre that was simulated, piece by piece.
-    u = braking_jerk(s_, v_, a_, path_limits(s_));
+    u = braking_jerk(s_, v_, a_, path_limits(s_, v_));
   } else {
     // A braking manoeuvre that came to rest short of the target (the limits
     // along the rest of the path are higher than the ones it was simulated
@@ -274,7 +296,7 @@ double PtpMotion::next_jerk() {
     // motion goes on towards the target. Braking on with no velocity left held
     // a = 0 and crept backwards for ever.
     braking_ = false;
-    const PathLimits lim = path_limits(s_);
+    const PathLimits lim = path_limits(s_, v_);
     const PathState x{s_, v_, a_};
     // The acceleration may only be as high as still lets it ramp down to zero
     // exactly at the velocity limit: a <= sqrt(2 J (V - v)). Following that curve
@@ -287,7 +309,7 @@ double PtpMotion::next_jerk() {
     // meet both, and would chatter around the limit).
     const double u1 = (lim.v - v_ - 1.5 * a_ * dt) / (dt * dt), u2 = -a_ / dt - u1;
     if (std::abs(u1) <= lim.j && std::abs(u2) <= lim.j) u_velocity = u1;
-    const PathLimits ahead = path_limits(s_ + v_ * dt);  // where this piece ends
+    const PathLimits ahead = path_limits(s_ + v_ * dt, v_ + std::max(0.0, a_) * dt);  // where this piece ends
     double u_hi = std::min({lim.j, (ahead.a_pos - a_) / dt, u_velocity});
     double u_lo = std::max(-lim.j, (-ahead.a_neg - a_) / dt);
     if (u_lo > u_hi) u_lo = u_hi = std::clamp(u_hi, -lim.j, lim.j);  // a limit fell below |a|

@@ -37,7 +37,7 @@ Twin::Twin(const models::RobotDescription& robot, const models::Payload& payload
   // collision pipeline outright.
   model_->opt.disableflags |= mjDSBL_CONTACT;
   servo_model_.reset(mj_copyModel(nullptr, model_.get()));
-  for (int i = 0; i < servo_model_->nv; ++i) servo_model_->dof_damping[i] = 0;
+  for (int i = 0; i < servo_model_->nv; ++i) servo_model_->dof_damping[i] = servo_model_->dof_frictionloss[i] = 0;
   data_.reset(mj_makeData(model_.get()));
   servo_data_.reset(mj_makeData(servo_model_.get()));
   map_ = models::AxisMap::of(model_.get());

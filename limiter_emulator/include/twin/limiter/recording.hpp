@@ -29,7 +29,7 @@ struct RecordingMeta {
   models::JointVector target_kuka{};
   unsigned long long seed = 0;
   std::string model_hash;
-  std::string limiter = "reference";
+  std::string limiter = "reference";  // the truth it was recorded under (sim/truth.hpp's key)
   double dt_s = 0.004;
 };
 
@@ -47,6 +47,8 @@ void write_recording(const std::string& path, const Recording& recording);
 // header line (joints, payload_kg, start, target, dt_s), a value that is not a
 // finite number, or a time step other than dt_s (a gap or the wrong sample time).
 Recording read_recording(const std::string& path);
+// The header alone (checked as read_recording checks it): what a cache compares.
+RecordingMeta read_recording_meta(const std::string& path);
 
 // Writes `text` to `path` atomically (temporary file in the same folder, then
 // rename). Throws std::runtime_error naming the file.

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -40,6 +41,16 @@ struct AxisData {
   double effort = 0;             // motor/gear torque (N m) or force (N) limit
   double armature = 0;           // reflected rotor inertia (kg m^2) or mass (kg)
   double damping = 0;            // viscous joint friction, not known to the controller
+  double frictionloss = 0;       // Coulomb joint friction (N m, N), not known to the controller
+};
+
+// A change to one URDF link's inertial, applied where the MJCF is made: how a
+// cell's real arm differs from the URDF's estimates (sim/cell.hpp). The inertia
+// about the CoM scales; the CoM moves in the link frame.
+struct LinkInertialEdit {
+  double mass_scale = 1;
+  double inertia_scale = 1;
+  Eigen::Vector3d com_shift = Eigen::Vector3d::Zero();  // m
 };
 
 // Drive parameters that are not part of a URDF. All estimates: see models/README.md.
@@ -64,6 +75,7 @@ double counterbalance_torque(const DriveData& drives, double a2);
 struct RobotDescription {
   std::array<AxisData, kAxes> axes;
   DriveData drives;
+  std::map<std::string, LinkInertialEdit> link_edits;  // by link name; empty: the URDF as it is
   std::string urdf_text;   // as loaded (hashed into recordings' metadata)
   std::string assets_dir;  // absolute folder of the meshes
 };

@@ -39,14 +39,8 @@ struct ExperimentSpec {
   double speed_percent = 100;
   std::uint64_t seed = 1;
   double encoder_noise = 1e-5;         // std. dev. of the measured position, deg (E1: mm)
-  std::string limiter = "reference";   // or "learned:PATH" (make_limiter)
+  std::string limiter = "reference";   // the truth: reference, cell:FILE or learned:DIR (truth.hpp)
 };
-
-// The controller's Limiter from its command-line name: "reference" (the physics,
-// on `model`, which must outlive it) or "learned:PATH" (a model folder of
-// `twin train`, see limiter::load_envelope_set). Throws std::invalid_argument naming --limiter.
-std::unique_ptr<limiter::Limiter> make_limiter(const std::string& spec, const mjModel* model,
-                                               const models::RobotDescription& robot, const models::Payload& payload);
 
 struct ExperimentResult {
   limiter::Recording recording;

@@ -78,7 +78,12 @@ class PtpMotion {
   struct PathLimits {
     double v, a_pos, a_neg, j;  // in units of s per second^n
   };
-  PathLimits path_limits(double s) const;
+  // The limits at path position s moving at path velocity v: the Limiter's
+  // limits may fall with speed (a motor's torque-speed curve), so the table holds
+  // them at rest and at the path's velocity limit, blended linearly in v. Each
+  // axis's limit is linear in its speed, their minimum concave: the blend never
+  // exceeds the true limit.
+  PathLimits path_limits(double s, double v) const;
   // Stop position of the braking manoeuvre from (s, v, a).
   double braking_stop(double s, double v, double a) const;
   // The braking manoeuvre's jerk for one piece from (s, v, a); lim = limits at s.
@@ -94,8 +99,9 @@ class PtpMotion {
   JointVector start_{}, target_{}, delta_{};
   std::array<bool, kAxes> moving_{};
   std::vector<limiter::Limits> table_;   // per path sample, speed applied
-  std::vector<PathLimits> path_table_;
-  PathLimits weakest_{};                 // the smallest limits along the path
+  std::vector<PathLimits> path_table_;       // at rest
+  std::vector<PathLimits> path_fast_table_;  // at the velocity limit
+  PathLimits weakest_{};                 // the smallest limits along the path, at any speed
   double s_ = 0, v_ = 0, a_ = 0;         // path state
   std::vector<double> landing_;          // committed final jerks (reserved)
   size_t landing_next_ = 0;
