@@ -3,8 +3,8 @@ add_library(twin_closed_loop closed_loop.cpp sensor_client.cpp)
 target_include_directories(twin_closed_loop PUBLIC .)
 target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter twin_rsi)
 
-add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp render.cpp plot.cpp demo.cpp tune.cpp)
-target_link_libraries(twin PRIVATE twin_closed_loop twin_renders twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
+add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp render.cpp plot.cpp demo.cpp tune.cpp robustness.cpp)
+target_link_libraries(twin PRIVATE twin_campaigns twin_closed_loop twin_renders twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
   nlohmann_json::nlohmann_json Threads::Threads)
 
 # twin import reads captures (pcap and pcapng) through libpcap.

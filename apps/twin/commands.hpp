@@ -14,6 +14,7 @@
 #include "twin/limiter/derivation.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
+#include "twin/closed_loop/campaign.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::app {
@@ -21,6 +22,7 @@ namespace twin::app {
 void register_record(CLI::App& app);
 void register_record_grid(CLI::App& app);
 void register_cell(CLI::App& app);
+void register_robustness(CLI::App& app);
 void register_demo(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_model(CLI::App& app);
@@ -65,17 +67,9 @@ struct PeaksRequest {
 };
 nlohmann::json write_peaks(const PeaksRequest& request);
 
-// The thesis's grid (table 2-7) for `joints`, or the extended set (see
-// record.cpp), recorded into DIR/<AXIS>/ by `jobs` threads under `truth`
-// (sim/truth.hpp); files already there from the same truth are kept (resumable),
-// files of another truth are recorded again. Progress on stderr.
-struct GridSummary {
-  size_t experiments = 0, recorded = 0;
-  double wall_s = 0;
-};
-enum class GridKind { kThesis, kExtended };
-GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs,
-                        GridKind kind = GridKind::kThesis, const std::string& truth = "reference");
+using closed_loop::GridKind;
+using closed_loop::GridSummary;
+using closed_loop::record_grid;
 
 // Commands run inside CLI11 callbacks; they report their status here.
 int exit_code();
@@ -105,12 +99,8 @@ ProfileSummary summarize(const limiter::Recording& recording, int axis,
 std::vector<int> parse_joints(const std::string& text);
 // Runs body(k) for k in [0, count) on `jobs` threads (body must not throw),
 // counting each finished one on stderr as "\r<label>done/total runs  N s".
-struct RunProgress {
-  std::string label;
-  size_t done = 0, total = 0;
-  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-};
-void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& body, RunProgress* progress);
+using closed_loop::RunProgress;
+using closed_loop::run_parallel;
 // "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
 std::vector<std::string> split_text(const std::string& text, char separator);
 

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   twin::app::register_render(app);
   twin::app::register_plot(app);
   twin::app::register_tune(app);
+  twin::app::register_robustness(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -175,74 +175,7 @@ void register_plan(CLI::App& app) {
 namespace twin::app {
 namespace {
 
-struct GridRun {
-  std::string planner;
-  double q2 = 0;
-  int axis = 0;
-  std::string pose;
-  double payload = 0;
-  std::uint64_t seed = 0;
-  double start = NAN, target = NAN;  // KUKA units; NaN: the pose table's
-  // A synchronized motion (split sync): its axes and their targets (KUKA units),
-  // from the pose's start; `axis` is then the first of them.
-  std::vector<int> joints;
-  std::vector<double> targets;
-  ClosedLoopResult result;
-  std::string error;
-
-  std::string axes_label() const {
-    if (joints.empty()) return models::axis_name(axis);
-    std::string label;
-    for (int j : joints) label += (label.empty() ? "" : "+") + std::string(models::axis_name(j));
-    return label;
-  }
-};
-
-// 53 random bits to [lo, hi): the same numbers from every standard library.
-double uniform_between(double lo, double hi, std::mt19937_64* rng) {
-  return lo + (hi - lo) * static_cast<double>((*rng)() >> 11) * 0x1.0p-53;
-}
-
-// Synchronized motions as a user's program moves the arm: `count` motions of 2 to
-// all of `axes` (drawn, seeded), each axis to a target drawn inside the middle
-// 80 % of its software range (rounded to 1e-3 deg or mm).
-std::vector<std::pair<std::vector<int>, std::vector<double>>> synchronized_motions(
-    const models::RobotDescription& robot, const std::vector<int>& axes, int count, std::mt19937_64* rng) {
-  std::vector<std::pair<std::vector<int>, std::vector<double>>> out;
-  while (static_cast<int>(out.size()) < count) {
-    std::vector<int> pool = axes, joints;
-    const int n = 2 + static_cast<int>((*rng)() % (axes.size() - 1));
-    for (int k = 0; k < n; ++k) {
-      const size_t pick = (*rng)() % pool.size();
-      joints.push_back(pool[pick]);
-      pool.erase(pool.begin() + pick);
-    }
-    std::sort(joints.begin(), joints.end());
-    std::vector<double> targets;
-    for (int j : joints) {
-      const double lo = models::to_kuka(j, robot.axes[j].lower), hi = models::to_kuka(j, robot.axes[j].upper);
-      const double middle = 0.5 * (lo + hi), half = 0.4 * std::abs(hi - lo);
-      targets.push_back(std::round(uniform_between(middle - half, middle + half, rng) * 1e3) / 1e3);
-    }
-    out.push_back({joints, targets});
-  }
-  return out;
-}
-
-// Motions off the grid, as a restarted client or a user's program starts them:
-// per axis, pose and test payload, `count` single-axis motions with start and
-// target drawn (seeded) inside the pose's range, at least 15 % of it apart.
-std::vector<std::pair<double, double>> offgrid_motions(const sim::PoseDefinition& pose, int count, std::mt19937_64* rng) {
-  const double a = pose.position[pose.joint], b = pose.target;
-  const double lo = std::min(a, b), hi = std::max(a, b);
-  const auto uniform = [&] { return uniform_between(lo, hi, rng); };
-  std::vector<std::pair<double, double>> out;
-  while (static_cast<int>(out.size()) < count) {
-    const double start = uniform(), target = uniform();
-    if (std::abs(target - start) >= 0.15 * (hi - lo)) out.push_back({std::round(start * 1e4) / 1e4, std::round(target * 1e4) / 1e4});
-  }
-  return out;
-}
+using GridRun = closed_loop::CampaignRun;
 
 // One markdown table: rows poses, columns payloads; cells from `cell`.
 template <typename Cell>
@@ -302,106 +235,42 @@ void register_plan_grid(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("plan-grid", [&] {
-      if (o->split != "test" && o->split != "all" && o->split != "offgrid" && o->split != "sync")
-        throw std::invalid_argument("--split: expected test, all, offgrid or sync, got \"" + o->split + "\"");
-      if (o->offgrid < 1) throw std::invalid_argument("--offgrid: expected >= 1 motions");
-      if (o->seeds < 1) throw std::invalid_argument("--seeds: expected >= 1");
-      if (o->jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
-      const std::vector<int> axes = parse_joints(o->joints);
-      if (o->split == "sync" && axes.size() < 2) throw std::invalid_argument("--joint: sync needs at least 2 axes");
+      closed_loop::CampaignOptions campaign;
+      campaign.planners = split_text(o->planners, ',');
+      campaign.q2s.clear();
+      for (const std::string& q : split_text(o->q2, ',')) campaign.q2s.push_back(std::stod(q));
+      campaign.split = closed_loop::parse_split(o->split);
+      campaign.axes = parse_joints(o->joints);
+      campaign.seeds = o->seeds;
+      campaign.offgrid = o->offgrid;
+      campaign.offgrid_seed = o->offgrid_seed;
+      campaign.jobs = o->jobs;
+      campaign.spec = o->spec;
+      const std::vector<int>& axes = campaign.axes;
       const models::RobotDescription robot = models::load_default_robot();
-      std::vector<GridRun> runs;
-      for (const std::string& planner : split_text(o->planners, ',')) {
-        std::vector<double> q2s = {0};
-        if (planner != "safe-brake") {
-          q2s.clear();
-          for (const std::string& q : split_text(o->q2, ',')) q2s.push_back(std::stod(q));
-        }
-        for (double q2 : q2s) {
-          std::mt19937_64 rng(o->offgrid_seed);  // the same motions for every planner and Q2
-          if (o->split == "sync") {
-            for (const std::string& pose : sim::pose_names())
-              for (double payload : {6.0, 76.0})
-                for (const auto& [joints, targets] : synchronized_motions(robot, axes, o->offgrid, &rng))
-                  for (int s = 1; s <= o->seeds; ++s)
-                    runs.push_back({planner, q2, joints[0], pose, payload, static_cast<std::uint64_t>(s), NAN, NAN,
-                                    joints, targets, {}, {}});
-            continue;
-          }
-          for (int axis : axes)
-            for (const std::string& pose : sim::pose_names())
-              for (double payload : sim::grid_payloads(pose)) {
-                if (o->split != "all" && payload != 6 && payload != 76) continue;
-                std::vector<std::pair<double, double>> ranges = {{NAN, NAN}};
-                if (o->split == "offgrid") ranges = offgrid_motions(*sim::find_pose(axis, pose), o->offgrid, &rng);
-                for (const auto& [start, target] : ranges)
-                  for (int s = 1; s <= o->seeds; ++s)
-                    runs.push_back({planner, q2, axis, pose, payload, static_cast<std::uint64_t>(s), start, target, {}, {}, {}, {}});
-              }
-        }
-      }
+      std::vector<GridRun> runs = closed_loop::campaign_runs(robot, campaign);
       // Options, then the models (once, not in every worker).
-      for (const std::string& planner : split_text(o->planners, ',')) {
+      for (const std::string& planner : campaign.planners) {
         ClosedLoopSpec spec = o->spec;
         spec.planner = planner;
         validate(spec);
       }
-      for (const std::string& planner : split_text(o->planners, ',')) {
+      for (const std::string& planner : campaign.planners) {
         ClosedLoopSpec spec = o->spec;
         spec.planner = planner;
         spec.motion.joints = axes;
         ensure_models(spec);
       }
       RunProgress progress;
-      progress.total = runs.size();
-      run_parallel(runs.size(), o->jobs, [&](size_t k) {
-          GridRun& run = runs[k];
-          ClosedLoopSpec spec = o->spec;
-          spec.planner = run.planner;
-          spec.q2 = run.q2;
-          spec.motion.joints = {run.axis};
-          spec.motion.pose = run.pose;
-          spec.motion.payload_kg = run.payload;
-          spec.motion.seed = run.seed;
-          if (!std::isnan(run.start)) spec.motion.start_kuka = {run.start}, spec.motion.target_kuka = {run.target};
-          if (!run.joints.empty()) spec.motion.joints = run.joints, spec.motion.target_kuka = run.targets;
-          try {
-            run.result = run_closed_loop(robot, spec);
-          } catch (const std::exception& e) {
-            run.error = e.what();
-          }
-        }, &progress);
+      closed_loop::run_campaign(robot, campaign, &runs, &progress);
       std::fprintf(stderr, "\n");
       for (const GridRun& r : runs)
         if (!r.error.empty()) throw std::runtime_error(r.planner + " " + r.axes_label() + " " + r.pose + ": " + r.error);
 
       fs::create_directories(o->out);
-      std::string csv = "planner,q2,axis,pose,payload_kg,seed,reached,stops,stop_reason,planner_result,time_ratio,"
-                        "final_error,final_command_error,max_limit_ratio,cycle_us_p99,cycle_us_max,start,target\n";
+      std::string csv = closed_loop::runs_csv_header() + "\n";
       char buf[512];
-      for (const GridRun& r : runs) {
-        const ClosedLoopResult& x = r.result;
-        const sim::PoseDefinition& pose = *sim::find_pose(r.axis, r.pose);
-        // A synchronized motion's starts and targets, per axis, joined by '+'.
-        std::string from, to;
-        char number[32];
-        const std::vector<int> joints = r.joints.empty() ? std::vector<int>{r.axis} : r.joints;
-        for (size_t k = 0; k < joints.size(); ++k) {
-          const double start = std::isnan(r.start) ? pose.position[joints[k]] : r.start;
-          const double target = !r.targets.empty() ? r.targets[k] : std::isnan(r.target) ? pose.target : r.target;
-          std::snprintf(number, sizeof number, "%s%g", k ? "+" : "", start);
-          from += number;
-          std::snprintf(number, sizeof number, "%s%g", k ? "+" : "", target);
-          to += number;
-        }
-        std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%.1f,%.1f,%s,%s\n",
-                      r.planner.c_str(), r.q2, r.axes_label().c_str(), r.pose.c_str(), r.payload,
-                      static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
-                      x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
-                      x.final_error, x.final_command_error, x.max_limit_ratio, x.cycle_us_p99, x.cycle_us_max,
-                      from.c_str(), to.c_str());
-        csv += buf;
-      }
+      for (const GridRun& r : runs) csv += closed_loop::runs_csv_row(r) + "\n";
       limiter::write_file_atomically(o->out + "/runs.csv", csv);
 
       // Tables per planner (and Q2) and axis.
@@ -416,27 +285,16 @@ void register_plan_grid(CLI::App& app) {
         groups[buf].push_back(&r);
       }
       for (const auto& [name, group] : groups) {
-        size_t reached = 0, stops = 0;
-        double worst_ratio = 0, worst_error = 0, worst_p99 = 0, worst_max = 0, sum_ratio = 0;
-        for (const GridRun* r : group) {
-          reached += r->result.reached;
-          stops += r->result.stops.size();
-          if (r->result.reached) {
-            worst_ratio = std::max(worst_ratio, r->result.time_ratio);
-            sum_ratio += r->result.time_ratio;
-            worst_error = std::max(worst_error, r->result.final_error);
-          }
-          worst_p99 = std::max(worst_p99, r->result.cycle_us_p99);
-          worst_max = std::max(worst_max, r->result.cycle_us_max);
-        }
+        const closed_loop::CampaignStats st = closed_loop::campaign_stats(group);
+        const size_t reached = st.reached, stops = st.stops;
         summary["planners"][name] = {{"runs", group.size()}, {"reached", reached}, {"stops", stops},
-                                     {"time_ratio_mean", reached ? sum_ratio / reached : 0},
-                                     {"time_ratio_max", worst_ratio}, {"final_error_max", worst_error},
-                                     {"cycle_us_p99_max", worst_p99}, {"cycle_us_max", worst_max}};
+                                     {"time_ratio_mean", st.time_ratio_mean},
+                                     {"time_ratio_max", st.time_ratio_max}, {"final_error_max", st.final_error_max},
+                                     {"cycle_us_p99_max", st.cycle_us_p99_max}, {"cycle_us_max", st.cycle_us_max}};
         md += "\n## " + name + ": " + std::to_string(reached) + " of " + std::to_string(group.size()) +
               " reached, " + std::to_string(stops) + " controlled stops\n";
         // Synchronized motions make one table, under their first axis's slot.
-        const std::vector<int> table_axes = o->split == "sync" ? std::vector<int>{-1} : axes;
+        const std::vector<int> table_axes = campaign.split == closed_loop::Split::kSync ? std::vector<int>{-1} : axes;
         for (int axis : table_axes) {
           std::vector<const GridRun*> mine;
           std::vector<double> payloads;

@@ -24,22 +24,6 @@ int g_exit_code = 0;
 int exit_code() { return g_exit_code; }
 void set_exit_code(int code) { g_exit_code = code; }
 
-void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& body, RunProgress* progress) {
-  std::atomic<size_t> next{0};
-  std::mutex report;
-  auto worker = [&] {
-    for (size_t k; (k = next++) < count;) {
-      body(k);
-      std::lock_guard<std::mutex> lock(report);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - progress->start).count();
-      std::fprintf(stderr, "\r%s%zu/%zu runs  %.0f s", progress->label.c_str(), ++progress->done, progress->total, s);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-}
-
 std::vector<std::string> split_text(const std::string& text, char separator) {
   std::vector<std::string> out;
   std::stringstream in(text);
@@ -151,122 +135,7 @@ void print_human(const nlohmann::json& s) {
               s["max_abs_a"].get<double>(), u.c_str(), s["max_abs_j"].get<double>(), u.c_str());
 }
 
-struct GridJob {
-  sim::ExperimentSpec spec;
-  std::string file;
-};
-
-// The thesis's grid (table 2-7), or the extended set that covers states a planner
-// visits and the 100 % profiles of the grid never do: 50 % speed over the pose's
-// range, and 100 % motions started and ended mid-range (the middle half of it).
-std::vector<GridJob> grid_jobs(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed,
-                               GridKind kind) {
-  std::vector<GridJob> jobs;
-  std::uint64_t index = 0;
-  static const std::vector<double> extended_payloads = {0, 6, 36, 76, 126, 176};
-  for (int joint = 0; joint < models::kAxes; ++joint)
-    for (const std::string& pose : sim::pose_names()) {
-      const sim::PoseDefinition* definition = sim::find_pose(joint, pose);
-      const double from = definition->position[joint], to = definition->target;
-      struct Variant {
-        const char* suffix;
-        double speed;
-        std::vector<double> start, target;
-      };
-      std::vector<Variant> variants;
-      if (kind == GridKind::kThesis) variants.push_back({"", 100, {}, {}});
-      else {
-        variants.push_back({"_s050", 50, {}, {}});
-        variants.push_back({"_mid", 100, {from + 0.25 * (to - from)}, {from + 0.75 * (to - from)}});
-      }
-      const std::vector<double>& payloads = kind == GridKind::kThesis ? sim::grid_payloads(pose) : extended_payloads;
-      for (const Variant& variant : variants)
-        for (double payload : payloads) {
-          ++index;  // seeds follow the whole grid's order, whichever subset runs
-          if (std::find(joints.begin(), joints.end(), joint) == joints.end()) continue;
-          char name[64];
-          std::snprintf(name, sizeof name, "%s_%03.0fkg%s.csv", pose.c_str(), payload, variant.suffix);
-          GridJob job;
-          job.spec.joints = {joint};
-          job.spec.pose = pose;
-          job.spec.payload_kg = payload;
-          job.spec.speed_percent = variant.speed;
-          job.spec.start_kuka = variant.start;
-          job.spec.target_kuka = variant.target;
-          job.spec.seed = seed + index + (kind == GridKind::kThesis ? 0 : 1000000);
-          job.file = (fs::path(dir) / models::axis_name(joint) / name).string();
-          jobs.push_back(job);
-        }
-    }
-  return jobs;
-}
-
-void progress_bar(size_t done, size_t total, double seconds) {
-  const int width = 30;
-  const int filled = total ? static_cast<int>(width * done / total) : width;
-  std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  %.0f s", filled, "##############################", width - filled, "",
-               done, total, seconds);
-  std::fflush(stderr);
-}
-
 }  // namespace
-
-GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, std::uint64_t seed, int jobs_wanted,
-                        GridKind kind, const std::string& truth) {
-  if (jobs_wanted < 1) throw std::invalid_argument("--jobs: expected >= 1, got " + std::to_string(jobs_wanted));
-  const models::RobotDescription robot = models::load_default_robot();
-  const sim::TruthSpec truth_spec = sim::parse_truth(truth);
-  std::vector<GridJob> jobs = grid_jobs(dir, joints, seed, kind);
-  for (GridJob& job : jobs) job.spec.limiter = truth;
-  // A file is the cache of its experiment only when it was recorded under this
-  // truth: a grid of another cell is recorded again, and said so.
-  size_t stale = 0;
-  const auto current = [&](const GridJob& job) {
-    if (!fs::exists(job.file)) return false;
-    try {
-      if (limiter::read_recording_meta(job.file).limiter == truth_spec.key) return true;
-    } catch (const std::runtime_error&) {
-      // Unreadable: recorded again.
-    }
-    ++stale;
-    return false;
-  };
-  std::vector<char> done_already(jobs.size());
-  for (size_t k = 0; k < jobs.size(); ++k) done_already[k] = current(jobs[k]);
-  if (stale > 0)
-    std::fprintf(stderr, "record-grid: %zu recordings in %s came from another truth than %s: recording them again\n",
-                 stale, dir.c_str(), truth_spec.key.c_str());
-  // All there (the cache of an earlier run): nothing to do, nothing to show.
-  if (std::all_of(done_already.begin(), done_already.end(), [](char d) { return d != 0; })) return {jobs.size(), 0, 0.0};
-  std::atomic<size_t> next{0}, done{0}, recorded{0};
-  std::mutex report;
-  std::string first_error;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-  auto worker = [&] {
-    for (size_t k; (k = next++) < jobs.size();) {
-      const GridJob& job = jobs[k];
-      // Resumable: a file exists only once complete (written then renamed).
-      if (!done_already[k]) {
-        try {
-          record_one(robot, job.spec, job.file);
-          ++recorded;
-        } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(report);
-          if (first_error.empty()) first_error = job.file + ": " + e.what();
-        }
-      }
-      std::lock_guard<std::mutex> lock(report);
-      progress_bar(++done, jobs.size(), elapsed());
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < jobs_wanted; ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-  std::fprintf(stderr, "\n");
-  if (!first_error.empty()) throw std::runtime_error(first_error);
-  return {jobs.size(), recorded.load(), elapsed()};
-}
 
 void register_record(CLI::App& app) {
   auto* cmd = app.add_subcommand("record", "run one PTP start -> target -> start and write its recording (CSV)");

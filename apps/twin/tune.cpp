@@ -299,19 +299,7 @@ struct Options {
   ClosedLoopSpec spec;
 };
 
-void parse_shard(const std::string& text, int* index, int* count) {
-  const std::vector<std::string> parts = split_text(text, '/');
-  bool ok = parts.size() == 2;
-  if (ok) try {
-      size_t a = 0, b = 0;
-      *index = std::stoi(parts[0], &a);
-      *count = std::stoi(parts[1], &b);
-      ok = a == parts[0].size() && b == parts[1].size() && *count >= 1 && *index >= 0 && *index < *count;
-    } catch (const std::exception&) {
-      ok = false;
-    }
-  if (!ok) throw std::invalid_argument("--shard: expected i/n with 0 <= i < n, got \"" + text + "\"");
-}
+using closed_loop::parse_shard;
 
 Sweep make_sweep(const Options& o, std::map<int, limiter::Dataset>* datasets) {
   Sweep s;
