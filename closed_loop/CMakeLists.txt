@@ -5,3 +5,6 @@ add_library(twin_campaigns
   src/robustness.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
 target_link_libraries(twin_campaigns PUBLIC twin_closed_loop PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+
+twin_add_test(truth_separation_test tests/truth_separation_test.cpp)
+target_link_libraries(truth_separation_test PRIVATE twin_campaigns)

@@ -21,6 +21,7 @@ struct ClosedLoopSpec {
   // or real.
   std::string bounds = "real";
   std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
+  std::string data;                      // the recordings they come from ("" = the thesis grid in data/)
   // The twin's Limiter, the truth its monitor and the yardstick PTP use:
   // reference, or learned:DIR (a replayed cell's envelope).
   std::string truth = "reference";

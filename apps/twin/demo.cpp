@@ -255,12 +255,12 @@ nlohmann::json demo(const DemoOptions& o) {
     draw("peaks", peaks.out, "peaks_A1.png", "A1: peak acceleration and jerk against payload per pose (thesis figures 2-20, 2-21)");
     // The next-sample predictors of chapter 3 on a held-out motion (76 kg, transp).
     const limiter::Dataset d = limiter::build_dataset(learning.data_dirs(), 0, learning.dataset_options());
-    // Trained on first use, then cached; a cached file says which alpha, gamma it has.
+    // Trained on first use, then cached while it matches this dataset and these
+    // options; a cached file says which alpha, gamma it has.
     const auto predictions = [&](limiter::ModelKind kind, const std::string& model_dir, const std::string& out) {
       learning.model = model_dir;
-      const std::string path = limiter::model_path(model_dir, kind, 0);
-      const std::unique_ptr<limiter::BoundsPredictor> model =
-          fs::exists(path) ? limiter::load_predictor(path, 0) : learning.train_and_save(kind, d, nullptr);
+      std::unique_ptr<limiter::BoundsPredictor> model = learning.fresh_model(kind, d);
+      if (!model) model = learning.train_and_save(kind, d, nullptr);
       write_predictions((dir / out).string(), *model, d);
       char label[96];
       if (kind == limiter::ModelKind::kXgb) std::snprintf(label, sizeof label, "xgb (squared error)");

@@ -49,8 +49,11 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
                   "oracle (the recorded 100 % profile / the reference Limiter), artificial (predicted from the "
                   "recorded state) or real (predicted from the planner's own state)")
       ->capture_default_str();
-  cmd->add_option("--model", spec->model_dir, "learned models (trained from the default dataset on first use)")
+  cmd->add_option("--model", spec->model_dir,
+                  "learned models (the default folder is trained from --data on first use and when stale; a folder "
+                  "you name must match --data)")
       ->capture_default_str();
+  cmd->add_option("--data", spec->data, "the recordings the models come from (default: the thesis grid in data/)");
   cmd->add_option("--margin", spec->margin, "safe-brake: share of the limits planned for")->capture_default_str();
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
@@ -64,33 +67,48 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
   if (with_q2) cmd->add_option("--q2", spec->q2, "thesis planners: the velocity weight Q2 (default theirs)");
 }
 
-// The learned models a closed loop needs, trained on the default dataset where
-// the folder has none (and cached there).
+// The learned models a closed loop needs, kept only while they match the
+// dataset they are to come from (spec.data, default the thesis grid in data/):
+// its hash and the training options. A stale model in the default folder is
+// trained again, said on stderr; one in a folder the user named is refused
+// (never overwritten behind their back).
 void ensure_models(const ClosedLoopSpec& spec) {
   if (spec.bounds == "oracle") return;
   const bool envelope = spec.planner == "safe-brake";
   LearningOptions learning;
   learning.model = spec.model_dir;
+  learning.data = spec.data;
+  const bool default_folder = spec.model_dir == ClosedLoopSpec().model_dir;
   for (int axis = 0; axis < models::kAxes; ++axis) {
     const bool moving = std::find(spec.motion.joints.begin(), spec.motion.joints.end(), axis) != spec.motion.joints.end();
     const std::string path = envelope ? limiter::envelope_path(spec.model_dir, axis)
                                       : limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis);
-    if (!fs::exists(path)) {
-      if (!moving) continue;
-    } else if (!envelope) {
-      continue;
-    } else {
-      // The envelope set is read whole: a file of an older format, of any axis, is
-      // trained again.
-      try {
-        limiter::EnvelopeModel::load(path, axis);
-        continue;
-      } catch (const std::runtime_error& e) {
-        std::fprintf(stderr, "twin: %s; training it again\n", e.what());
-      }
-    }
+    if (!fs::exists(path) && !moving) continue;
     learning.joints = models::axis_name(axis);
     const limiter::Dataset d = limiter::build_dataset(learning.data_dirs(), axis, learning.dataset_options());
+    std::string stale;
+    if (fs::exists(path)) {
+      if (envelope) {
+        // The envelope set is read whole: a file of an older format, or of another
+        // dataset, of any axis, is stale.
+        try {
+          const limiter::EnvelopeModel loaded = limiter::EnvelopeModel::load(path, axis);
+          if (loaded.dataset_hash() == d.hash && loaded.alpha() == learning.envelope.alpha &&
+              loaded.gamma() == learning.envelope.gamma)
+            continue;
+          stale = path + ": trained from another dataset or options than " + learning.data_label();
+        } catch (const std::runtime_error& e) {
+          stale = e.what();
+        }
+      } else {
+        if (learning.fresh_model(limiter::ModelKind::kXgbConservative, d)) continue;
+        stale = path + ": trained from another dataset or options than " + learning.data_label();
+      }
+      if (!default_folder)
+        throw std::invalid_argument("--model: " + stale + "; train it again (twin train --data " +
+                                    learning.data_label() + " --model " + spec.model_dir + ")");
+      std::fprintf(stderr, "twin: %s; training it again\n", stale.c_str());
+    }
     if (envelope) learning.save_envelope(d);
     else learning.train_and_save(limiter::ModelKind::kXgbConservative, d, nullptr);
   }

@@ -144,7 +144,7 @@ CellResult run_cell(const RobustnessOptions& o, int index, RunProgress* progress
     for (const CampaignRun& r : runs) {
       if (!r.error.empty())
         throw std::runtime_error(dir + ": " + r.axes_label() + " " + r.pose + ": " + r.error);
-      csv += std::to_string(index) + "," + to_string(split) + "," + runs_csv_row(r) + "\n";
+      csv += std::to_string(index) + "," + to_string(split) + "," + runs_csv_row(r, false) + "\n";
       all.push_back(r);
     }
   }
@@ -168,7 +168,7 @@ bool load_cell(const std::string& dir, const std::string& key, double spread, Ce
   return true;
 }
 
-std::string runs_header() { return "cell,split," + runs_csv_header() + "\n"; }
+std::string runs_header() { return "cell,split," + runs_csv_header(false) + "\n"; }
 
 // cells.csv and runs.csv over `cells`, from their folders under `dirs_of`.
 RobustnessSummary write_summary(const std::map<int, std::pair<CellResult, std::string>>& cells, double spread,

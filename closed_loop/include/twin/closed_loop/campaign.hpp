@@ -86,9 +86,10 @@ std::vector<CampaignRun> campaign_runs(const models::RobotDescription& robot, co
 void run_campaign(const models::RobotDescription& robot, const CampaignOptions& options,
                   std::vector<CampaignRun>* runs, RunProgress* progress);
 
-// One line per run: the columns of `twin plan-grid`'s runs.csv.
-std::string runs_csv_header();
-std::string runs_csv_row(const CampaignRun& run);
+// One line per run: the columns of `twin plan-grid`'s runs.csv. Without the
+// timings (cycle_us_p99, cycle_us_max) a row is the same bytes on every rerun.
+std::string runs_csv_header(bool with_timings = true);
+std::string runs_csv_row(const CampaignRun& run, bool with_timings = true);
 
 struct CampaignStats {
   size_t runs = 0, reached = 0, stops = 0;
