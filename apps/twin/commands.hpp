@@ -148,10 +148,13 @@ void write_predictions(const std::string& dir, const limiter::BoundsPredictor& m
 nlohmann::json kuka_pose(const models::JointVector& q);
 
 struct ClosedLoopSpec;
-// Trains the learned models a closed loop needs on the default dataset where
-// spec.model_dir has none (the envelope for safe-brake, the conservative
-// next-sample model for the thesis planners).
+// The learned models a closed loop needs (the envelope for safe-brake, the
+// conservative next-sample model for the thesis planners), kept only while they
+// match spec.data's dataset and the options, trained where missing.
+// `retrain_stale`: a stale model is trained again (true for a folder the program
+// manages; false refuses one the user named). Default: true for the default folder.
 void ensure_models(const ClosedLoopSpec& spec);
+void ensure_models(const ClosedLoopSpec& spec, bool retrain_stale);
 struct ClosedLoopResult;
 // `twin plan --trace`: every cycle of a run as CSV (plots/ draws it), written atomically.
 void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);

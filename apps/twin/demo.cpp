@@ -17,6 +17,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
 namespace {
@@ -27,6 +28,7 @@ using Clock = std::chrono::steady_clock;
 struct DemoOptions {
   std::string out = "out/demo";
   std::string model_dir = "data/models";
+  std::string truth = "reference";
   int playbacks = 8;
   bool json = false;
 };
@@ -151,9 +153,23 @@ nlohmann::json demo(const DemoOptions& o) {
   motion.spec.pose = "transp";
   motion.spec.payload_kg = 76;
   finish_motion_options(&motion);
+  // Another cell than the nominal one: the learner records and trains on that
+  // cell (its own grid and models, under data/cells/), as on a real cell.
+  const sim::TruthSpec truth = sim::parse_truth(o.truth);
+  motion.spec.limiter = o.truth;
   ClosedLoopSpec spec;
   spec.motion = motion.spec;
   spec.model_dir = o.model_dir;
+  spec.truth = o.truth;
+  std::string cell_data;
+  if (truth.kind == sim::TruthSpec::Kind::kCell) {
+    if (o.model_dir != DemoOptions().model_dir)
+      throw std::invalid_argument("--model: with --truth cell:FILE the models are the cell's own, under data/cells/");
+    const std::string folder = "data/cells/" + truth.key.substr(5);
+    cell_data = folder + "/data";
+    spec.data = cell_data;
+    spec.model_dir = folder + "/models";
+  }
   Steps steps(7);
 
   steps.run("the model (MJCF, 76 kg barbell)", [&] {
@@ -162,8 +178,11 @@ nlohmann::json demo(const DemoOptions& o) {
                                    models::make_mjcf(robot, models::barbell_payload(spec.motion.payload_kg)));
     return 0;
   });
-  steps.run("the learned Limiter (the A1 grid recorded and its envelope trained on first use)",
-            [&] { return ensure_models(spec), 0; });
+  steps.run("the learned Limiter (the A1 grid recorded and its envelope trained on first use)", [&] {
+    if (!cell_data.empty()) record_grid(cell_data, {0}, 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
+                                        GridKind::kThesis, o.truth);
+    return ensure_models(spec, true), 0;
+  });
   const auto [robot_summary, rsi_summary] = steps.run("closed loop over RSI: twin serve + twin drive, lock-step",
                                                       [&] { return run_over_rsi(spec, motion, (dir / "rsi" / "robot.log").string()); });
   nlohmann::json playbacks = {{"runs", o.playbacks}, {"stopped", 0}, {"stop_times_s", nlohmann::json::array()}};
@@ -247,6 +266,7 @@ nlohmann::json demo(const DemoOptions& o) {
          "Playbacks at 98.5 % of the true limits against the monitor's 0.5 % jitter: which stopped, and where (thesis figure 2-5)");
     LearningOptions learning;
     learning.joints = "A1";
+    learning.data = cell_data;
     PeaksRequest peaks;
     peaks.data = learning.data_dirs().front();
     peaks.joint = "A1";
@@ -269,7 +289,7 @@ nlohmann::json demo(const DemoOptions& o) {
     };
     std::string compared;
     for (limiter::ModelKind kind : {limiter::ModelKind::kXgb, limiter::ModelKind::kXgbConservative}) {
-      const std::string labelled = predictions(kind, o.model_dir, "predictions");
+      const std::string labelled = predictions(kind, spec.model_dir, "predictions");
       compared += (compared.empty() ? "" : ",") + labelled;
       const std::string name = limiter::to_string(kind);
       draw("prediction", labelled.substr(labelled.find('=') + 1), "prediction_" + name + ".png",
@@ -279,7 +299,7 @@ nlohmann::json demo(const DemoOptions& o) {
     // A more conservative pair beside it (thesis figure 5-4).
     learning.training.alpha = 0.2;
     learning.training.gamma = 1.5;
-    compared += "," + predictions(limiter::ModelKind::kXgbConservative, o.model_dir + "/alpha0.2_gamma1.5",
+    compared += "," + predictions(limiter::ModelKind::kXgbConservative, spec.model_dir + "/alpha0.2_gamma1.5",
                                   "predictions_alpha0.2_gamma1.5");
     draw("compare", compared, "compare_alpha_gamma.png",
          "A1: squared error and the conservative objective (3-3) with two (alpha, gamma) pairs on the same held-out "
@@ -311,6 +331,9 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--out", o->out, "the report folder")->capture_default_str();
   cmd->add_option("--model", o->model_dir, "learned models (trained here on first use)")->capture_default_str();
   cmd->add_option("--playbacks", o->playbacks, "playbacks at the limits (thesis figure 2-5)")->capture_default_str();
+  cmd->add_option("--truth", o->truth,
+                  "the cell the twin plays: reference, or cell:FILE (twin cell; its grid and models go to data/cells/)")
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("demo", [&] {

@@ -72,13 +72,14 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
 // its hash and the training options. A stale model in the default folder is
 // trained again, said on stderr; one in a folder the user named is refused
 // (never overwritten behind their back).
-void ensure_models(const ClosedLoopSpec& spec) {
+void ensure_models(const ClosedLoopSpec& spec) { ensure_models(spec, spec.model_dir == ClosedLoopSpec().model_dir); }
+
+void ensure_models(const ClosedLoopSpec& spec, bool retrain_stale) {
   if (spec.bounds == "oracle") return;
   const bool envelope = spec.planner == "safe-brake";
   LearningOptions learning;
   learning.model = spec.model_dir;
   learning.data = spec.data;
-  const bool default_folder = spec.model_dir == ClosedLoopSpec().model_dir;
   for (int axis = 0; axis < models::kAxes; ++axis) {
     const bool moving = std::find(spec.motion.joints.begin(), spec.motion.joints.end(), axis) != spec.motion.joints.end();
     const std::string path = envelope ? limiter::envelope_path(spec.model_dir, axis)
@@ -104,7 +105,7 @@ void ensure_models(const ClosedLoopSpec& spec) {
         if (learning.fresh_model(limiter::ModelKind::kXgbConservative, d)) continue;
         stale = path + ": trained from another dataset or options than " + learning.data_label();
       }
-      if (!default_folder)
+      if (!retrain_stale)
         throw std::invalid_argument("--model: " + stale + "; train it again (twin train --data " +
                                     learning.data_label() + " --model " + spec.model_dir + ")");
       std::fprintf(stderr, "twin: %s; training it again\n", stale.c_str());
