@@ -14,6 +14,7 @@ target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)
 add_test(NAME cells_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_test.sh $<TARGET_FILE:twin>)
+add_test(NAME mismatched_truth_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mismatched_truth_test.sh $<TARGET_FILE:twin>)
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.
 add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>

@@ -14,7 +14,7 @@
 #include "twin/limiter/learned_limiter.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/limiter/training.hpp"
-#include "twin/sim/truth.hpp"
+#include "twin/sim/cell.hpp"
 #include "twin/sim/experiment.hpp"
 #include "twin/sim/truth.hpp"
 #include "twin/sim/ptp.hpp"
@@ -272,6 +272,125 @@ TEST_F(LearnedLimiter, ChosenByName) {
   sim::JointVector start{}, target{};
   target[models::kE1] = 1.0;
   EXPECT_EQ(learned.begin_motion(start, target), limiter::Status::kOutsideModel);
+}
+
+constexpr int kA1 = 0;
+
+// A cell whose drives lose torque at speed (and whose arm is heavier than our
+// model): the learner sees only its recordings and the nominal model. The truth
+// is used here to record and to judge, never by the learner.
+class DeratedCell : public twin::testing::MujocoTest {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("twin-derated-test-" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    sim::Cell cell;
+    cell.torque_speed_derating[kA1] = 0.15;
+    cell.link_mass_scale["link_2"] = cell.link_inertia_scale["link_2"] = 1.1;
+    cell.link_mass_scale["link_3"] = cell.link_inertia_scale["link_3"] = 1.1;
+    const std::string file = (*dir_ / "cell.json").string();
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    const std::string text = sim::write_cell(cell);
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+    truth_ = new std::string("cell:" + file);
+    std::uint64_t seed = 300;
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : sim::grid_payloads(pose)) {
+        sim::ExperimentSpec spec;
+        spec.joints = {kA1};
+        spec.pose = pose;
+        spec.payload_kg = payload;
+        spec.seed = ++seed;
+        spec.limiter = *truth_;
+        char name[64];
+        std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
+        const fs::path out = *dir_ / "data" / "A1" / name;
+        fs::create_directories(out.parent_path());
+        limiter::write_recording(out.string(), sim::run_experiment(robot(), spec).recording);
+      }
+    const std::string path = limiter::envelope_path(models_dir(), kA1);
+    fs::create_directories(fs::path(path).parent_path());
+    limiter::EnvelopeModel::train(limiter::build_dataset((*dir_ / "data").string(), kA1)).save(path);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete truth_;
+  }
+  static const models::RobotDescription& robot() {
+    static const models::RobotDescription r = models::load_default_robot();
+    return r;
+  }
+  static std::string models_dir() { return (*dir_ / "models").string(); }
+  static fs::path* dir_;
+  static std::string* truth_;
+};
+fs::path* DeratedCell::dir_ = nullptr;
+std::string* DeratedCell::truth_ = nullptr;
+
+TEST_F(DeratedCell, TheEnvelopeLearnsTheLossAtSpeedAndStaysUnderTheTruth) {
+  const double rated = robot().axes[kA1].rated_velocity;
+  const limiter::EnvelopeModel model = limiter::EnvelopeModel::load(limiter::envelope_path(models_dir(), kA1));
+  // 15 % of the budget at rated speed, per deg/s: learned from the plateaus, on
+  // the safe side and not far.
+  const double truth_loss = 0.15 / models::to_kuka(kA1, rated);
+  std::printf("[ measured ] A1 speed loss: learned %.4g per deg/s, truth %.4g\n", model.speed_loss(), truth_loss);
+  EXPECT_GE(model.speed_loss(), 0.97 * truth_loss);
+  EXPECT_LE(model.speed_loss(), 1.3 * truth_loss);
+  for (const std::string& pose : sim::pose_names())
+    for (double payload : {6.0, 76.0}) {  // the test split: no recording has them
+      sim::ExperimentSpec spec;
+      spec.joints = {kA1};
+      spec.pose = pose;
+      spec.payload_kg = payload;
+      sim::JointVector start, target;
+      sim::validate(robot(), spec, &start, &target);
+      const models::Payload declared = models::barbell_payload(payload);
+      sim::Truth truth(sim::parse_truth(*truth_), robot(), declared);
+      limiter::LearnedLimiter learned(robot(), declared, limiter::load_envelope_set(models_dir()));
+      ASSERT_EQ(learned.begin_motion(start, target), limiter::Status::kOk);
+      for (double share : {0.0, 0.5, 1.0}) {
+        limiter::LimiterInput at;
+        at.q = start;
+        at.v[kA1] = share * rated;
+        limiter::Limits ours, real;
+        ASSERT_EQ(learned.limits(at, &ours), limiter::Status::kOk);
+        truth.limiter().limits(at, &real);
+        const limiter::AxisLimits &o = ours.axis[kA1], &t = real.axis[kA1];
+        SCOPED_TRACE(pose + " " + std::to_string(payload) + " kg at " + std::to_string(share) + " x rated");
+        // As along the grid's motions (above): within the planners' margins at
+        // every speed. At rated speed the truth is 15 % under its limit at rest,
+        // so a learner that kept the plateau's first acceleration fails here.
+        EXPECT_LE(o.accel_pos, 1.01 * t.accel_pos);
+        EXPECT_LE(o.accel_neg, 1.01 * t.accel_neg);
+        EXPECT_LE(o.jerk, 1.05 * t.jerk);
+        EXPECT_GE(o.accel_pos, 0.9 * t.accel_pos);
+        EXPECT_GE(o.accel_neg, 0.9 * t.accel_neg);
+      }
+    }
+}
+
+// The controller stops a command over its true limit: safe-brake on the learned
+// envelope must not ride the acceleration it saw at low speed into high speed.
+TEST_F(DeratedCell, SafeBrakeOnTheLearnedEnvelopeCausesNoStop) {
+  for (const std::string& pose : sim::pose_names())
+    for (double payload : {6.0, 76.0}) {
+      app::ClosedLoopSpec spec;
+      spec.motion.joints = {kA1};
+      spec.motion.pose = pose;
+      spec.motion.payload_kg = payload;
+      spec.bounds = "real";
+      spec.model_dir = models_dir();
+      spec.truth = *truth_;
+      const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
+      SCOPED_TRACE(pose + " " + std::to_string(payload) + " kg");
+      EXPECT_TRUE(r.reached) << r.planner_result;
+      EXPECT_TRUE(r.stops.empty()) << (r.stops.empty() ? "" : r.stops[0].describe());
+      EXPECT_LE(r.time_ratio, 1.05);
+      std::printf("[ measured ] derated cell, A1 %s %3.0f kg: time ratio %.4f, largest share of a limit %.4f\n",
+                  pose.c_str(), payload, r.time_ratio, r.max_limit_ratio);
+    }
 }
 
 }  // namespace

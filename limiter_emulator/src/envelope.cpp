@@ -16,8 +16,9 @@ namespace {
 using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
 // conservative factor graded by the distance to the nearest recorded pose; 4: a
-// and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3).
-constexpr const char* kFormat = "twin-envelope-model 5";
+// and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3);
+// 6: the torque budget's loss with speed, the fitted torques taken back to rest.
+constexpr const char* kFormat = "twin-envelope-model 6";
 
 // Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
 constexpr int kCreditSteps = 10;
@@ -38,16 +39,29 @@ constexpr double kSameGeometry2 = 1e-2;
 // jerk-bound, went from 1.047 to 1.051 times the controller's PTP).
 constexpr int kJerkHold = 5;
 
-// The largest value held for `hold` consecutive samples (the largest window minimum).
-double held_peak(const std::vector<double>& values, int hold) {
+// The largest value held for `hold` consecutive samples (the largest window
+// minimum), and the middle of that window.
+double held_peak(const std::vector<double>& values, int hold, size_t* at) {
   double best = 0;
   for (size_t k = 0; k + hold <= values.size(); ++k) {
     double low = values[k];
     for (int i = 1; i < hold; ++i) low = std::min(low, values[k + i]);
-    best = std::max(best, low);
+    if (low > best) best = low, *at = k + hold / 2;
   }
   return best;
 }
+
+// A plateau of the acceleration is where the profile rides its limit: the
+// acceleration well above 0 and the jerk far below its peak (on it the limit
+// drifts with gravity and speed, a few % of the jerk limit). The filtered
+// derivative rounds the corners where the jerk phases meet it, so its ends are
+// dropped: the rounding would read as a limit lower at the plateau's ends.
+constexpr double kRideShareOfPeak = 0.5, kRideJerkShare = 0.1;
+constexpr int kRideTrim = 5, kRideMinSamples = 10;
+// A plateau's speed must change by this share of its largest for a slope; the
+// loss is capped where it would take 90 % of the budget at that speed (the
+// reference Limiter refuses more).
+constexpr double kRideMinSpan = 0.2, kMaxSpeedLoss = 0.9;
 
 // Samples at (nearly) a peak that make a plateau: 40 ms for v, 12 ms for a; the
 // jerk peak is reached at the start of every motion.
@@ -67,9 +81,10 @@ bool dwells(const std::vector<double>& values, double peak, int target) {
 }  // namespace
 
 double EnvelopeModel::resisting(int target, const MotionDrive& drive) const {
-  const double g = drive.resist[target];
-  return g > 0 ? g : credit_[target] * g;
+  return credited(target, drive.resist[target]);
 }
+
+double EnvelopeModel::credited(int target, double g) const { return g > 0 ? g : credit_[target] * g; }
 
 double EnvelopeModel::to_fitted(int target, double peak, const MotionDrive& drive) const {
   return target == kPeakVelocity ? peak : peak * drive.inertia + resisting(target, drive);
@@ -158,12 +173,36 @@ EnvelopeData envelope_data(const Dataset& d) {
     std::array<bool, kEnvelopeTargets> plateau{};
     std::array<size_t, kEnvelopeTargets> at{};  // the sample of the peak
     for (int t = 0; t < kEnvelopeTargets; ++t) {
-      if (t == kPeakJerk) peak[t] = held_peak(series[t], kJerkHold);
+      if (t == kPeakJerk) peak[t] = held_peak(series[t], kJerkHold, &at[t]);
       else
         for (size_t k = 0; k < series[t].size(); ++k)
           if (series[t][k] > peak[t]) peak[t] = series[t][k], at[t] = k;
       plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
     }
+    // The speed the axis really had (a program at level p moves at p times the
+    // envelope's velocity), where each peak was reached and along each plateau.
+    const auto speed_at = [&](size_t k) { return series[kPeakVelocity][k] * m.context.speed; };
+    std::array<double, kEnvelopeTargets> speed{};
+    for (int t = 0; t < kEnvelopeTargets; ++t) speed[t] = series[t].empty() ? 0 : std::abs(speed_at(at[t]));
+    std::array<std::vector<RideSample>, 2> ride;
+    for (int i = 0; i < 2; ++i) {
+      const int t = i == 0 ? kPeakAcceleration : kPeakBraking;
+      const std::vector<double>& a = series[t];
+      const auto riding = [&](size_t k) {
+        return a[k] > kRideShareOfPeak * peak[t] && series[kPeakJerk][k] < kRideJerkShare * peak[kPeakJerk];
+      };
+      if (a.empty() || !(peak[t] > 0) || !riding(at[t])) continue;
+      size_t first = at[t], last = at[t];
+      while (first > 0 && riding(first - 1)) --first;
+      while (last + 1 < a.size() && riding(last + 1)) ++last;
+      if (last - first + 1 < 2 * kRideTrim + kRideMinSamples) continue;
+      const double towards = towards_target(m.context) * (t == kPeakAcceleration ? 1 : -1);
+      for (size_t k = first + kRideTrim; k + kRideTrim <= last; ++k)
+        ride[i].push_back({std::abs(speed_at(k)), a[k],
+                           towards * gravity_at(m.context, d.x[m.begin + k][kProgressFeature])});
+    }
+    e.speed.push_back(speed);
+    e.ride.push_back(std::move(ride));
     EnvelopeFeatures x;
     make_envelope_features(m.context, &x);
     e.x.push_back(x);
@@ -230,6 +269,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
       any_motion[t] = any_motion[t] || (!e.test[r] && e.peaks[r][t] > 0);
     }
   std::vector<std::array<double, kEnvelopeTargets>> peaks;  // NaN where a peak is not learned from
+  std::vector<std::array<double, kEnvelopeTargets>> speeds;
   for (size_t r = 0; r < e.x.size(); ++r) {
     if (e.test[r]) continue;
     if (!(e.drive[r].inertia > 0 && std::isfinite(e.drive[r].inertia)))
@@ -242,7 +282,9 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
     }
     m.x_.push_back(e.x[r]);
     m.drive_.push_back(e.drive[r]);
+    m.rides_.push_back(e.ride[r]);
     peaks.push_back(peak);
+    speeds.push_back(e.speed[r]);
   }
   for (int t = 0; t < kEnvelopeTargets; ++t)
     if (!any_motion[t])
@@ -260,12 +302,12 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   // The share of gravity's help the Limiter credits is not known (the reference
   // takes half, a real KR C4 its own): the one whose fit extrapolates best across
   // the recorded poses (the largest worst leave-one-pose-out factor) is taken.
-  m.y_.resize(peaks.size());
+  // The torque's loss with speed depends on the credit too (gravity changes
+  // along a plateau of A2, A3, A5), so it is fitted again with each.
   const auto fit = [&](const std::array<double, kEnvelopeTargets>& credit) {
     m.credit_ = credit;
-    for (size_t r = 0; r < peaks.size(); ++r)
-      for (int t = 0; t < kEnvelopeTargets; ++t)
-        m.y_[r][t] = std::isnan(peaks[r][t]) ? NAN : m.to_fitted(t, peaks[r][t], m.drive_[r]);
+    m.fit_speed_loss();
+    m.fill_fitted(peaks, speeds);
     m.calibrate();
   };
   std::array<double, kEnvelopeTargets> best_credit{1, 1, 1, 1}, best_worst{-1, -1, -1, -1};
@@ -284,8 +326,59 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
     m.factor_.fill(1);
     for (auto& steps : m.geometry_steps_) steps.clear();
   }
+  m.rides_.clear();
   m.set_smallest_peaks();
   return m;
+}
+
+void EnvelopeModel::fit_speed_loss() {
+  // A Limiter that caps torque, with a budget that falls with speed (a motor's
+  // torque-speed curve), lets the acceleration along a plateau fall as the axis
+  // gathers speed (and the braking deceleration rise as it slows): the torque it
+  // takes there, tau = a M + resisting, is budget(0) (1 - loss |v|). Per plateau,
+  // tau is fitted as a line in |v|; the loss is the largest any plateau shows (a
+  // planner that trusts a smaller one runs over the limit at speed, one that
+  // takes the largest loses a few % of acceleration at speed). Plateaus that
+  // span little speed say nothing about the slope and are skipped.
+  // A peak reached at speed is taken back to rest with the smallest loss any
+  // plateau shows: with the largest, a plateau's slope that our model's gravity
+  // error steepened (A2, A3: gravity changes along the plateau as the speed
+  // does) would lift the limit below that speed over what any recording saw
+  // (measured: A2 accelerating off the grid at 1.000-1.002x its true limit, on
+  // the nominal cell too).
+  speed_loss_ = 0;
+  rest_loss_ = INFINITY;
+  for (size_t r = 0; r < rides_.size(); ++r)
+    for (int i = 0; i < 2; ++i) {
+      const std::vector<RideSample>& ride = rides_[r][i];
+      if (ride.size() < static_cast<size_t>(kRideMinSamples)) continue;
+      const int t = i == 0 ? kPeakAcceleration : kPeakBraking;
+      double n = 0, sv = 0, st = 0, svv = 0, svt = 0, low = INFINITY, high = 0;
+      for (const RideSample& k : ride) {
+        const double tau = k.accel * drive_[r].inertia + credited(t, k.resist);
+        n += 1, sv += k.speed, st += tau, svv += k.speed * k.speed, svt += k.speed * tau;
+        low = std::min(low, k.speed), high = std::max(high, k.speed);
+      }
+      if (!(high - low >= kRideMinSpan * high)) continue;
+      const double slope = (n * svt - sv * st) / (n * svv - sv * sv);
+      const double at_rest = (st - slope * sv) / n;
+      if (!(at_rest > 0)) continue;
+      const double loss = std::min(kMaxSpeedLoss / high, -slope / at_rest);
+      speed_loss_ = std::max(speed_loss_, loss);
+      rest_loss_ = std::min(rest_loss_, loss);
+    }
+  rest_loss_ = std::isfinite(rest_loss_) ? std::max(0.0, rest_loss_) : 0.0;
+}
+
+void EnvelopeModel::fill_fitted(const std::vector<std::array<double, kEnvelopeTargets>>& peaks,
+                                const std::vector<std::array<double, kEnvelopeTargets>>& speeds) {
+  // Each torque as it would be at rest: what the budget is a share of.
+  y_.resize(peaks.size());
+  for (size_t r = 0; r < peaks.size(); ++r)
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      const double rest = t == kPeakVelocity ? 1 : 1 - rest_loss_ * speeds[r][t];
+      y_[r][t] = std::isnan(peaks[r][t]) ? NAN : to_fitted(t, peaks[r][t], drive_[r]) / rest;
+    }
 }
 
 void EnvelopeModel::set_smallest_peaks() {
@@ -347,7 +440,11 @@ Status EnvelopeModel::predict(const MotionContext& context, Envelope* out, doubl
       std::isnan(progress) ? motion_drive(context) : motion_drive_at_peaks(context, progress, progress);
   const Status st = predict_raw(x, drive, x_.size(), 0, out, &nearest_d2);
   if (st != Status::kOk) return st;
-  for (int t = 0; t < kEnvelopeTargets; ++t) out->peak[t] *= geometry_factor(t, nearest_d2[t]);
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    const double f = geometry_factor(t, nearest_d2[t]);
+    out->peak[t] *= f;
+    out->loss[t] *= f;
+  }
   return Status::kOk;
 }
 
@@ -427,6 +524,9 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, const MotionDrive& 
     const double peak = to_peak(t, y, drive);
     if (!(y > 0 && peak > 0) || !std::isfinite(peak)) return Status::kOutsideModel;
     out->peak[t] = std::min(largest, peak);
+    // d peak / d|v| of the torque budget (1 - loss |v|): taken from the fit as it
+    // is, not from the cap (a capped peak then falls faster than the truth's).
+    out->loss[t] = t == kPeakVelocity ? 0 : y * speed_loss_ / drive.inertia;
   }
   return Status::kOk;
 }
@@ -493,6 +593,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"x", x_},
                     {"drive", drive},
                     {"gravity_credit", credit_},
+                    {"speed_loss", speed_loss_},
                     {"y", y}};
   write_file_atomically(path, doc.dump() + "\n");
 }
@@ -530,6 +631,9 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
           throw std::runtime_error(path + ": geometry_steps: expected [d2 >= 0, 0 < factor <= 1] pairs");
     m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
     m.credit_ = doc.at("gravity_credit").get<std::array<double, kEnvelopeTargets>>();
+    m.speed_loss_ = doc.at("speed_loss").get<double>();
+    if (!(m.speed_loss_ >= 0 && std::isfinite(m.speed_loss_)))
+      throw std::runtime_error(path + ": speed_loss: expected >= 0");
     for (double c : m.credit_)
       if (!(c >= 0 && c <= 1)) throw std::runtime_error(path + ": gravity_credit: expected 0 <= credit <= 1");
     for (const auto& row : doc.at("drive").get<std::vector<std::array<double, 1 + kEnvelopeTargets>>>()) {

@@ -8,9 +8,6 @@
 namespace twin::limiter {
 namespace fs = std::filesystem;
 
-namespace {
-}  // namespace
-
 EnvelopeSet load_envelope_set(const std::string& dir) {
   EnvelopeSet set;
   const fs::path nested = fs::path(dir) / "envelope";
@@ -76,7 +73,9 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
     }
     for (int k = 0; k < kPathSamples; ++k) {
       AxisLimits& lim = table_[k].axis[axis];
+      AxisLimits& loss = loss_[k].axis[axis];
       lim = held;
+      loss = {};
       if (!moving) continue;
       const double f = static_cast<double>(k) / (kPathSamples - 1);
       for (int other = 0; other < kAxes; ++other)
@@ -93,6 +92,10 @@ Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector&
       lim.accel_pos = e.peak[positive ? kPeakAcceleration : kPeakBraking] / scale;
       lim.accel_neg = e.peak[positive ? kPeakBraking : kPeakAcceleration] / scale;
       lim.jerk = e.peak[kPeakJerk] / scale;
+      // Per unit of SI speed: the KUKA loss per KUKA speed, in SI acceleration.
+      loss.accel_pos = e.loss[positive ? kPeakAcceleration : kPeakBraking];
+      loss.accel_neg = e.loss[positive ? kPeakBraking : kPeakAcceleration];
+      loss.jerk = e.loss[kPeakJerk];
     }
   }
   planned_ = true;
@@ -111,9 +114,18 @@ Status LearnedLimiter::limits(const LimiterInput& state, Limits* out) {
   const double s = path_length2_ > 0 ? std::clamp(along / path_length2_, 0.0, 1.0) : 0.0;
   const int k = std::min(static_cast<int>(s * (kPathSamples - 1)), kPathSamples - 2);
   for (int i = 0; i < kAxes; ++i) {
+    if (!std::isfinite(state.v[i])) return Status::kInvalidInput;
+    const double speed = std::abs(state.v[i]);
+    // At speed, each limit is what the budget left there gives, never below a
+    // thousandth of the one at rest: a planner that asks at an impossible speed
+    // still gets a limit it can brake with.
+    const auto at_speed = [speed](double rest, double loss) { return std::max(1e-3 * rest, rest - loss * speed); };
     const AxisLimits &a = table_[k].axis[i], &b = table_[k + 1].axis[i];
-    out->axis[i] = {std::min(a.velocity, b.velocity), std::min(a.accel_pos, b.accel_pos),
-                    std::min(a.accel_neg, b.accel_neg), std::min(a.jerk, b.jerk)};
+    const AxisLimits &la = loss_[k].axis[i], &lb = loss_[k + 1].axis[i];
+    out->axis[i] = {std::min(a.velocity, b.velocity),
+                    std::min(at_speed(a.accel_pos, la.accel_pos), at_speed(b.accel_pos, lb.accel_pos)),
+                    std::min(at_speed(a.accel_neg, la.accel_neg), at_speed(b.accel_neg, lb.accel_neg)),
+                    std::min(at_speed(a.jerk, la.jerk), at_speed(b.jerk, lb.jerk))};
   }
   return Status::kOk;
 }

@@ -47,8 +47,7 @@ bool SafeBrakeOptions::IsValid(std::string* why) const {
 SafeBrakePlanner::SafeBrakePlanner(const SafeBrakeOptions& options) : options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("safe-brake planner: " + why);
-  table_.reserve(options_.path_samples);
-  tail_.reserve(options_.path_samples);
+  for (auto* t : {&table_, &tail_, &fast_table_, &fast_tail_}) t->reserve(options_.path_samples);
 }
 
 Result SafeBrakePlanner::begin(const InputParameter& input) {
@@ -66,8 +65,7 @@ Result SafeBrakePlanner::begin(const InputParameter& input) {
   landing_cycles_ = landing_next_ = 0;
   limits_read_ = false;
   finished_ = !any;
-  table_.assign(options_.path_samples, PathLimits{});
-  tail_.assign(options_.path_samples, PathLimits{});
+  for (auto* t : {&table_, &tail_, &fast_table_, &fast_tail_}) t->assign(options_.path_samples, PathLimits{});
   return Result::kWorking;
 }
 
@@ -83,45 +81,78 @@ Result SafeBrakePlanner::read_limits(BoundsSource& bounds) {
   if (bounds.begin_motion(start_, target) != limiter::Status::kOk) return Result::kBoundsFailed;
   const int n = options_.path_samples;
   const double m = options_.margin;
-  for (int k = 0; k < n; ++k) {
-    const double s = static_cast<double>(k) / (n - 1);
-    JointVector q;
-    for (int i = 0; i < kAxes; ++i) q[i] = start_[i] + s * delta_[i];
-    limiter::Limits limits;
-    if (bounds.limits(q, &limits) != limiter::Status::kOk) return Result::kBoundsFailed;
-    PathLimits p{kInf, kInf, kInf, kInf};
-    for (int i = 0; i < kAxes; ++i) {
-      if (!moving_[i]) continue;
-      const limiter::AxisLimits& l = limits.axis[i];
-      const double d = std::abs(delta_[i]);
-      // A path acceleration > 0 accelerates axis i towards sign(delta_i).
-      p.v = std::min(p.v, m * l.velocity / d);
-      p.a_pos = std::min(p.a_pos, m * l.accel_towards(delta_[i]) / d);
-      p.a_neg = std::min(p.a_neg, m * l.accel_towards(-delta_[i]) / d);
-      p.j = std::min(p.j, options_.jerk_margin * l.jerk / d);
+  // At path speed `speed` into `table` (the velocity limits come from the first).
+  const auto read = [&](double speed, std::vector<PathLimits>* table) {
+    JointVector v;
+    for (int i = 0; i < kAxes; ++i) v[i] = moving_[i] ? speed * delta_[i] : 0;
+    for (int k = 0; k < n; ++k) {
+      const double s = static_cast<double>(k) / (n - 1);
+      JointVector q;
+      for (int i = 0; i < kAxes; ++i) q[i] = start_[i] + s * delta_[i];
+      limiter::Limits limits;
+      if (bounds.limits(q, v, &limits) != limiter::Status::kOk) return false;
+      PathLimits p{kInf, kInf, kInf, kInf};
+      for (int i = 0; i < kAxes; ++i) {
+        if (!moving_[i]) continue;
+        const limiter::AxisLimits& l = limits.axis[i];
+        const double d = std::abs(delta_[i]);
+        // A path acceleration > 0 accelerates axis i towards sign(delta_i).
+        p.v = std::min(p.v, m * l.velocity / d);
+        p.a_pos = std::min(p.a_pos, m * l.accel_towards(delta_[i]) / d);
+        p.a_neg = std::min(p.a_neg, m * l.accel_towards(-delta_[i]) / d);
+        p.j = std::min(p.j, options_.jerk_margin * l.jerk / d);
+      }
+      if (!(p.v > 0 && p.a_pos > 0 && p.a_neg > 0 && p.j > 0)) return false;
+      (*table)[k] = p;
     }
-    if (!(p.v > 0 && p.a_pos > 0 && p.a_neg > 0 && p.j > 0)) return Result::kBoundsFailed;
-    table_[k] = p;
-  }
-  // The weakest limits from each sample to the end.
-  tail_[n - 1] = table_[n - 1];
-  for (int k = n - 2; k >= 0; --k)
-    tail_[k] = {std::min(table_[k].v, tail_[k + 1].v), std::min(table_[k].a_pos, tail_[k + 1].a_pos),
-                std::min(table_[k].a_neg, tail_[k + 1].a_neg), std::min(table_[k].j, tail_[k + 1].j)};
+    return true;
+  };
+  if (!read(0, &table_)) return Result::kBoundsFailed;
+  // The path never goes faster than its velocity limit allows anywhere.
+  fast_ = 0;
+  for (const PathLimits& p : table_) fast_ = std::max(fast_, p.v);
+  if (!read(fast_, &fast_table_)) return Result::kBoundsFailed;
+  for (int k = 0; k < n; ++k) fast_table_[k].v = table_[k].v;
+  // The weakest limits from each sample to the end (the minimum at both ends of
+  // the speed range is below every sample's chord between them).
+  const auto weakest = [n](const std::vector<PathLimits>& table, std::vector<PathLimits>* tail) {
+    (*tail)[n - 1] = table[n - 1];
+    for (int k = n - 2; k >= 0; --k) {
+      const PathLimits &p = table[k], &q = (*tail)[k + 1];
+      (*tail)[k] = {std::min(p.v, q.v), std::min(p.a_pos, q.a_pos), std::min(p.a_neg, q.a_neg), std::min(p.j, q.j)};
+    }
+  };
+  weakest(table_, &tail_);
+  weakest(fast_table_, &fast_tail_);
   limits_read_ = true;
   return Result::kWorking;
 }
 
-SafeBrakePlanner::PathLimits SafeBrakePlanner::at(double s) const {
+SafeBrakePlanner::PathLimits SafeBrakePlanner::between(const PathLimits& rest, const PathLimits& fast,
+                                                        double v) const {
+  const double w = fast_ > 0 ? std::clamp(v / fast_, 0.0, 1.0) : 0.0;
+  return {rest.v, rest.a_pos + w * (fast.a_pos - rest.a_pos), rest.a_neg + w * (fast.a_neg - rest.a_neg),
+          rest.j + w * (fast.j - rest.j)};
+}
+
+size_t SafeBrakePlanner::sample(double s) const {
+  return std::min(static_cast<size_t>(std::clamp(s, 0.0, 1.0) * (tail_.size() - 1)), tail_.size() - 1);
+}
+
+SafeBrakePlanner::PathLimits SafeBrakePlanner::tail(size_t k, double v) const {
+  return between(tail_[k], fast_tail_[k], v);
+}
+
+SafeBrakePlanner::PathLimits SafeBrakePlanner::at(double s, double v) const {
   const double x = std::clamp(s, 0.0, 1.0) * (table_.size() - 1);
   const size_t k = std::min(static_cast<size_t>(x), table_.size() - 2);
-  const PathLimits &p = table_[k], &q = table_[k + 1];
+  const PathLimits p = between(table_[k], fast_table_[k], v), q = between(table_[k + 1], fast_table_[k + 1], v);
   // The smaller of the two neighbours: limits between samples are not known better.
   return {std::min(p.v, q.v), std::min(p.a_pos, q.a_pos), std::min(p.a_neg, q.a_neg), std::min(p.j, q.j)};
 }
 
 double SafeBrakePlanner::braking_jerk(double s, double v, double a) const {
-  const PathLimits lim = at(s);
+  const PathLimits lim = at(s, v);
   const double decel = -a;  // > 0 while braking
   if (decel > 0 && decel * decel / (2 * lim.j) >= v) return lim.j;  // ramp the deceleration out
   return -std::min(lim.j, (lim.a_neg - decel) / cycle_);             // build it up to its limit
@@ -132,8 +163,12 @@ double SafeBrakePlanner::stop_position(double s, double v, double a, int* cycles
   // jerk limits on the rest of the path (so the real stop is no longer): jerk -J
   // from a to the peak deceleration ap, hold, jerk +J back to 0. With no hold,
   // v + (a^2 - ap^2) / (2J) - ap^2 / (2J) = 0 gives ap^2 = J v + a^2 / 2.
-  const size_t k = std::min(static_cast<size_t>(std::clamp(s, 0.0, 1.0) * (tail_.size() - 1)), tail_.size() - 1);
-  const double big_a = tail_[k].a_neg, big_j = tail_[k].j;
+  // The speed only falls while braking, once a still positive acceleration is
+  // ramped out (at the rest jerk, the fastest that ramp can be: the highest speed).
+  const size_t k = sample(s);
+  const double top = v + (a > 0 ? a * a / (2 * tail_[k].j) : 0);
+  const PathLimits weakest = tail(k, top);
+  const double big_a = weakest.a_neg, big_j = weakest.j;
   if (cycles) *cycles = 0;
   if (v <= 0 && a <= 0) return s;
   if (a < 0 && a * a / (2 * big_j) > v) {
@@ -158,15 +193,16 @@ double SafeBrakePlanner::stop_position(double s, double v, double a, int* cycles
 
 bool SafeBrakePlanner::viable(double s, double v, double a, double jerk) const {
   const PathState next = advance({s, v, a}, jerk, cycle_);
-  const PathLimits lim = at(next.s);
+  const double peak = peak_velocity({s, v, a}, jerk, cycle_);
+  const PathLimits lim = at(next.s, peak);
   if (next.a > lim.a_pos * (1 + 1e-9) || next.a < -lim.a_neg * (1 + 1e-9)) return false;
   if (next.v < -1e-12) return false;
   // The velocity must still level out under its limit: ramping a > 0 out costs
-  // a^2 / (2 J); and it must not peak above it inside this cycle (a crossing 0).
-  const size_t k = std::min(static_cast<size_t>(std::clamp(next.s, 0.0, 1.0) * (tail_.size() - 1)), tail_.size() - 1);
-  const double rise = next.a > 0 ? next.a * next.a / (2 * tail_[k].j) : 0;
+  // a^2 / (2 J), J as it is at that limit; and it must not peak above it inside
+  // this cycle (a crossing 0).
+  const double rise = next.a > 0 ? next.a * next.a / (2 * tail(sample(next.s), lim.v).j) : 0;
   if (next.v + rise > lim.v * (1 + 1e-9)) return false;
-  if (peak_velocity({s, v, a}, jerk, cycle_) > lim.v * (1 + 1e-9)) return false;
+  if (peak > lim.v * (1 + 1e-9)) return false;
   // A cycle of travel to spare: braking then fits in whole cycles, and the exact
   // landing has room (a stop right at the boundary has only the one solution).
   return stop_position(next.s, next.v, next.a) <= 1.0 - next.v * cycle_;
@@ -182,7 +218,7 @@ bool SafeBrakePlanner::plan_landing(int first, int last) {
   Eigen::Matrix<double, 3, kMaxLanding> m;
   Eigen::Matrix<double, kMaxLanding, 1> u;
   Eigen::Vector3d free = Eigen::Vector3d(s_, v_, a_);
-  const double big_j = at(s_).j;
+  const double big_j = at(s_, v_).j;
   for (int n = 1; n <= last; ++n) {
     free = phi * free;  // Phi^n x0
     // Column k is Phi^(n-1-k) Gamma: the old columns take one more Phi.
@@ -223,10 +259,10 @@ bool SafeBrakePlanner::plan_landing(int first, int last) {
     PathState x{s_, v_, a_};
     bool ok = true;
     for (int k = 0; k < n && ok; ++k) {
-      ok = std::abs(u(k)) <= at(x.s).j * (1 + 1e-6);
       const double peak = peak_velocity(x, u(k), t);
+      ok = std::abs(u(k)) <= at(x.s, peak).j * (1 + 1e-6);
       x = advance(x, u(k), t);
-      const PathLimits end = at(x.s);
+      const PathLimits end = at(x.s, peak);
       ok = ok && x.v >= -1e-9 && peak <= end.v * (1 + 1e-6) && x.a <= end.a_pos * (1 + 1e-6) &&
            x.a >= -end.a_neg * (1 + 1e-6) && x.s <= 1 + 1e-9;
     }
@@ -275,7 +311,9 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     }
   }
   if (landing_cycles_ > 0) return land(out);
-  const PathLimits lim = at(s_);
+  // The jerk at the largest speed this cycle can reach.
+  const double rest_j = at(s_, 0).j;
+  const PathLimits lim = at(s_, v_ + std::max(0.0, a_) * cycle_ + rest_j * cycle_ * cycle_ / 2);
   double lo = -lim.j, hi = lim.j;
   int iterations = 1;
   double jerk;
@@ -296,7 +334,7 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     // to cycle (a chatter of +-half the jerk limit for nothing): there, level the
     // acceleration out instead and cruise. Braking, when it binds, asks for less.
     const PathState next = advance({s_, v_, a_}, jerk, cycle_);
-    if (next.v >= (1 - kCruiseBand) * at(next.s).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
+    if (next.v >= (1 - kCruiseBand) * at(next.s, next.v).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
   }
   out->iterations = iterations;
   // Held back by the limits ahead (the full jerk was not viable): once braking

@@ -21,14 +21,16 @@ int property_count() {
   return env ? std::max(1, std::atoi(env)) : 60;
 }
 
-// Limits that change with the pose of the moving axes, and differ by direction.
+// Limits that change with the pose of the moving axes, and differ by direction;
+// with a speed loss, the acceleration and jerk fall linearly with |v| as a
+// drive's torque budget does (by that share at the velocity limit).
 class PoseLimiter final : public limiter::Limiter {
  public:
-  PoseLimiter(double v, double a, double j, double asymmetry, double pose_gain)
-      : v_(v), a_(a), j_(j), asym_(asymmetry), gain_(pose_gain) {}
+  PoseLimiter(double v, double a, double j, double asymmetry, double pose_gain, double speed_loss = 0)
+      : v_(v), a_(a), j_(j), asym_(asymmetry), gain_(pose_gain), loss_(speed_loss) {}
   limiter::Status limits(const limiter::LimiterInput& in, limiter::Limits* out) override {
     for (int i = 0; i < kAxes; ++i) {
-      const double f = 1 + gain_ * std::sin(in.q[i]);
+      const double f = (1 + gain_ * std::sin(in.q[i])) * (1 - loss_ * std::min(1.0, std::abs(in.v[i]) / v_));
       out->axis[i] = {v_, a_ * f, a_ * f * asym_, j_ * f};
     }
     return limiter::Status::kOk;
@@ -36,7 +38,7 @@ class PoseLimiter final : public limiter::Limiter {
   const char* name() const override { return "pose"; }
 
  private:
-  double v_, a_, j_, asym_, gain_;
+  double v_, a_, j_, asym_, gain_, loss_;
 };
 
 struct Outcome {
@@ -70,18 +72,23 @@ Outcome drive(const JointVector& start, const JointVector& target, limiter::Limi
     in.current = out.next;
     // The finite differences a controller's monitor would take.
     const size_t n = q.size();
+    const double dt = in.cycle;
     limiter::LimiterInput li;
     li.q = now;
-    limiter::Limits lim;
+    for (int i = 0; i < kAxes; ++i) li.v[i] = (q[n - 1][i] - q[n - 2][i]) / dt;
+    limiter::Limits lim, mid;
     truth.limits(li, &lim);
-    const double dt = in.cycle;
+    // The jerk's stencil spans three cycles: judged at the speed in its middle
+    // (where limits fall with speed, the last cycle's is up to 10 % off).
+    for (int i = 0; i < kAxes; ++i) li.v[i] = (q[n - 2][i] - q[n - 3][i]) / dt;
+    truth.limits(li, &mid);
     for (int i = 0; i < kAxes; ++i) {
       const double v = (q[n - 1][i] - q[n - 2][i]) / dt;
       const double a = (q[n - 1][i] - 2 * q[n - 2][i] + q[n - 3][i]) / (dt * dt);
       const double j = (q[n - 1][i] - 3 * q[n - 2][i] + 3 * q[n - 3][i] - q[n - 4][i]) / (dt * dt * dt);
       o.worst_v = std::max(o.worst_v, std::abs(v) / lim.axis[i].velocity);
       o.worst_a = std::max(o.worst_a, std::abs(a) / lim.axis[i].accel_towards(a));
-      o.worst_j = std::max(o.worst_j, std::abs(j) / lim.axis[i].jerk);
+      o.worst_j = std::max(o.worst_j, std::abs(j) / mid.axis[i].jerk);
     }
     if (o.result != Result::kWorking) break;
   }
@@ -151,6 +158,38 @@ TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
     EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
     EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
   }
+}
+
+// The limits fall by up to 40 % at the velocity limit: a motion planned under
+// the limits at rest would run over them at speed.
+TEST(SafeBrake, RandomMotionsWithLimitsThatFallWithSpeed) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> dist(-2.5, 2.5), vel(0.5, 3), acc(1, 20), jerk_ratio(3, 30),
+      asym(0.4, 1.0), gain(0, 0.4), loss(0, 0.4);
+  std::uniform_int_distribution<int> axes(1, kAxes);
+  const int n = property_count();
+  double slowest = 0;
+  for (int k = 0; k < n; ++k) {
+    const double a = acc(rng);
+    PoseLimiter truth(vel(rng), a, a * jerk_ratio(rng), asym(rng), gain(rng), loss(rng));
+    JointVector start{}, target{};
+    const int moving = axes(rng);
+    for (int i = 0; i < moving; ++i) {
+      start[i] = dist(rng);
+      target[i] = dist(rng);
+    }
+    SafeBrakeOptions options;
+    options.margin = 0.98;
+    options.jerk_margin = 0.98;
+    const Outcome o = drive(start, target, truth, options);
+    ASSERT_EQ(o.result, Result::kFinished) << "motion " << k;
+    EXPECT_LT(o.final_error, 1e-9) << "motion " << k;
+    EXPECT_LE(o.worst_v, 0.98 + 1e-6) << "motion " << k;
+    EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
+    EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
+    slowest = std::max(slowest, o.worst_a);
+  }
+  std::printf("[ measured ] limits falling with speed: largest share of the acceleration limit %.4f\n", slowest);
 }
 
 TEST(SafeBrake, StepsAllocateNothingOnceBegun) {

@@ -53,6 +53,16 @@
 // errors it is covered for. It costs time off the grid (safe-brake's time ratio
 // to the controller's PTP on random mid-range motions: mean 1.024, up to 1.11)
 // and nothing on it.
+//
+// A drive's torque budget falls with speed (a motor's torque-speed curve), so on
+// a real cell the acceleration a plateau rides falls as the axis gathers speed,
+// and the jerk limit at speed (where braking begins) is below the one at the
+// start. Holding the peak seen early in the plateau, safe-brake ran 0.1-0.4 %
+// over A1's true acceleration limit at speed on a random cell (spread 0.15:
+// 11 of 56 test-split motions stopped). The torque along each recorded plateau
+// is fitted as a line in |v| (speed_loss): the peaks are fitted as torques at
+// rest and predicted with what they lose per unit of speed (Envelope::loss),
+// which LearnedLimiter applies at the state's velocity.
 #pragma once
 
 #include <array>
@@ -91,9 +101,20 @@ MotionDrive motion_drive_at_peaks(const MotionContext& context, double accel_pro
 
 // One row per motion of a dataset; the peaks in the direction of motion (>= 0),
 // and whether the profile dwells at each (the rows a peak is learned from).
+// A sample where the profile rides the acceleration (or braking) limit: |v| there
+// (KUKA units, as the axis really moved), the acceleration (100 % frame, towards
+// the peak's direction) and the holding torque that resisted it there (as
+// MotionDrive::resist).
+struct RideSample {
+  double speed = 0, accel = 0, resist = 0;
+};
 struct EnvelopeData {
   std::vector<EnvelopeFeatures> x;
   std::vector<std::array<double, kEnvelopeTargets>> peaks;
+  // Per motion: |v| where each peak was reached, and the samples that ride the
+  // acceleration and the braking limit (index 0 and 1).
+  std::vector<std::array<double, kEnvelopeTargets>> speed;
+  std::vector<std::array<std::vector<RideSample>, 2>> ride;
   std::vector<std::array<bool, kEnvelopeTargets>> plateau;
   std::vector<bool> test;
   std::vector<MotionDrive> drive;
@@ -101,7 +122,10 @@ struct EnvelopeData {
 EnvelopeData envelope_data(const Dataset& dataset);
 
 struct Envelope {
-  std::array<double, kEnvelopeTargets> peak{};  // KUKA units, >= 0
+  std::array<double, kEnvelopeTargets> peak{};  // KUKA units, >= 0, at rest
+  // What each peak loses per unit of the axis's |v| (KUKA units, >= 0): the peak
+  // at speed is max(0, peak - loss |v|). See EnvelopeModel::speed_loss.
+  std::array<double, kEnvelopeTargets> loss{};
 };
 
 struct EnvelopeOptions {
@@ -157,6 +181,10 @@ class EnvelopeModel {
   // (standardized geometry) from the nearest training motion: <= the above,
   // non-increasing in d2.
   double geometry_factor(int target, double d2) const;
+  // The share of the drive's torque budget lost per unit of |v| (KUKA units): the
+  // budget at speed is budget(0) (1 - speed_loss |v|), for a and j alike. Fitted
+  // on the recorded plateaus (see envelope.cpp), 0 when they show none.
+  double speed_loss() const { return speed_loss_; }
 
  private:
   // From x_, y_, drive_: factor_ and geometry_steps_.
@@ -167,6 +195,7 @@ class EnvelopeModel {
   // The torque resisting a peak as the fit counts it, and the fitted value of a
   // peak and back.
   double resisting(int target, const MotionDrive& drive) const;
+  double credited(int target, double resist) const;  // the same for one holding torque
   double to_fitted(int target, double peak, const MotionDrive& drive) const;
   double to_peak(int target, double fitted, const MotionDrive& drive) const;
 
@@ -194,6 +223,16 @@ class EnvelopeModel {
   // motion did not dwell at that peak.
   std::vector<EnvelopeFeatures> x_;
   std::vector<MotionDrive> drive_;
+  // From rides_ with credit_: speed_loss_ and rest_loss_ (fit_speed_loss); and
+  // the fitted values at rest, from `peaks` and `speeds` (the recorded ones, where
+  // they were reached).
+  void fit_speed_loss();
+  void fill_fitted(const std::vector<std::array<double, kEnvelopeTargets>>& peaks,
+                   const std::vector<std::array<double, kEnvelopeTargets>>& speeds);
+  double speed_loss_ = 0;
+  double rest_loss_ = 0;  // the smallest a plateau shows: for training only
+  // The training motions' plateaus (not stored: only what they gave, speed_loss_).
+  std::vector<std::array<std::vector<RideSample>, 2>> rides_;
   // Per peak, the share of a helping (negative) resisting torque the fit counts.
   std::array<double, kEnvelopeTargets> credit_{{1, 1, 1, 1}};
   Envelope smallest_;  // from y_ and drive_ (set_smallest_peaks)

@@ -9,6 +9,9 @@
 // does not move is held: its rated velocity, and the smallest acceleration and
 // jerk peaks its recordings showed (none without an envelope).
 //
+// The envelope's acceleration and jerk fall with the axis's speed (the drive's
+// torque budget does, envelope.hpp): limits() takes them at the state's |v|.
+//
 // The envelope of each axis was learned from single-axis motions; in a
 // synchronized motion each axis gets, at each pose along the path, its envelope
 // for moving alone with the other axes standing there.
@@ -38,8 +41,8 @@ class LearnedLimiter final : public Limiter {
   // kOutsideModel when a moving axis has no envelope or its envelope is not
   // positive there; kInvalidInput for non-finite positions.
   Status begin_motion(const JointVector& start, const JointVector& target) override;
-  // The limits of the programmed motion where `state` is along it (projected);
-  // kOutsideModel before one is programmed. Allocates nothing.
+  // The limits of the programmed motion where `state` is along it (projected),
+  // at its velocity; kOutsideModel before one is programmed. Allocates nothing.
   Status limits(const LimiterInput& state, Limits* out) override;
   const char* name() const override { return "learned"; }
 
@@ -53,7 +56,9 @@ class LearnedLimiter final : public Limiter {
   static constexpr int kPathSamples = 17;
   JointVector start_{}, delta_{};
   double path_length2_ = 0;
-  std::array<Limits, kPathSamples> table_{};
+  std::array<Limits, kPathSamples> table_{};  // at rest
+  // What each limit loses per unit of |v| (SI) there: the velocity entry unused.
+  std::array<Limits, kPathSamples> loss_{};
   bool planned_ = false;
 };
 

@@ -36,10 +36,12 @@ using Bounds = std::array<StepBounds, kAxes>;
 // is 0 for the next cycle and i when a planner looks i cycles further along a
 // trajectory it predicts itself. On the 4 ms path: no allocation, no exception.
 //
-// A source may instead (or also) answer with the Limiter's limits at a pose, the
-// envelope (magnitudes, direction-aware acceleration): that is what a planner
-// that keeps a braking manoeuvre available needs. begin_motion() tells it the
-// motion (a learned envelope is per motion); both default to "not available".
+// A source may instead (or also) answer with the Limiter's limits at a pose and
+// velocity, the envelope (magnitudes, direction-aware acceleration): that is what
+// a planner that keeps a braking manoeuvre available needs. The velocity matters:
+// a drive's torque budget falls with speed, and with it the acceleration and jerk
+// limits. begin_motion() tells it the motion (a learned envelope is per motion);
+// both default to "not available".
 class BoundsSource {
  public:
   virtual ~BoundsSource() = default;
@@ -47,7 +49,7 @@ class BoundsSource {
   virtual limiter::Status begin_motion(const JointVector& /*start*/, const JointVector& /*target*/) {
     return limiter::Status::kOk;
   }
-  virtual limiter::Status limits(const JointVector& /*q*/, limiter::Limits* /*out*/) {
+  virtual limiter::Status limits(const JointVector& /*q*/, const JointVector& /*v*/, limiter::Limits* /*out*/) {
     return limiter::Status::kOutsideModel;
   }
 };
@@ -61,9 +63,10 @@ class LimiterBounds final : public BoundsSource {
   limiter::Status begin_motion(const JointVector& start, const JointVector& target) override {
     return limiter_.begin_motion(start, target);
   }
-  limiter::Status limits(const JointVector& q, limiter::Limits* out) override {
+  limiter::Status limits(const JointVector& q, const JointVector& v, limiter::Limits* out) override {
     limiter::LimiterInput input;
     input.q = q;
+    input.v = v;
     return limiter_.limits(input, out);
   }
 

@@ -19,6 +19,11 @@
 //   target at rest (the least-norm solution of three linear equations, jerks
 //   beyond the limit clamped to it and the rest solved again), with the smallest n
 //   around the braking manoeuvre's length whose solution keeps within the limits.
+// - The limits fall with speed (a drive's torque budget does): they are read
+//   along the path at rest and at the fastest the path allows, and each check
+//   takes them at the largest speed it can have there, interpolated between the
+//   two. Both readings are the smallest over the axes of limits that fall
+//   linearly or stay capped, concave in the speed, so the chord is below them.
 // - It plans at `margin` of the limits (`jerk_margin` of the jerk limit): the
 //   controller's monitor has jitter, and learned limits have errors.
 //
@@ -63,7 +68,13 @@ class SafeBrakePlanner final : public Planner {
   struct PathLimits {
     double v, a_pos, a_neg, j;  // of the path parameter s, per s^n
   };
-  PathLimits at(double s) const;
+  // At path position s and path speed v (between the two readings).
+  PathLimits at(double s, double v) const;
+  // The weakest limits from sample k to the end, at path speed v.
+  PathLimits tail(size_t k, double v) const;
+  PathLimits between(const PathLimits& rest, const PathLimits& fast, double v) const;
+  // The sample of s in the tables.
+  size_t sample(double s) const;
   Result read_limits(BoundsSource& bounds);
   // The braking manoeuvre: the deceleration built up to its limit at full jerk,
   // then ramped out so that the velocity reaches 0 with it.
@@ -80,8 +91,10 @@ class SafeBrakePlanner final : public Planner {
   double cycle_ = 0.004;
   JointVector start_{}, delta_{};
   std::array<bool, kAxes> moving_{};
-  std::vector<PathLimits> table_;
+  std::vector<PathLimits> table_;  // at rest
   std::vector<PathLimits> tail_;  // the weakest limits from each sample to the end
+  std::vector<PathLimits> fast_table_, fast_tail_;  // the same at path speed fast_
+  double fast_ = 0;
   bool limits_read_ = false;
   double s_ = 0, v_ = 0, a_ = 0;
   std::array<double, 64> landing_{};
