@@ -25,31 +25,37 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The thesis's grid of `axes` recorded under `truth` into DIR/data/<AXIS>/, and
+// their envelopes trained (the nominal model) into DIR/models.
+void record_and_train(const fs::path& dir, const std::vector<int>& axes, std::uint64_t seed, const std::string& truth) {
+  const models::RobotDescription robot = models::load_default_robot();
+  for (int axis : axes)
+    for (const std::string& pose : sim::pose_names())
+      for (double payload : sim::grid_payloads(pose)) {
+        sim::ExperimentSpec spec;
+        spec.joints = {axis};
+        spec.pose = pose;
+        spec.payload_kg = payload;
+        spec.seed = ++seed;
+        spec.limiter = truth;
+        char name[64];
+        std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
+        const fs::path file = dir / "data" / models::axis_name(axis) / name;
+        fs::create_directories(file.parent_path());
+        limiter::write_recording(file.string(), sim::run_experiment(robot, spec).recording);
+      }
+  for (int axis : axes) {
+    const std::string path = limiter::envelope_path((dir / "models").string(), axis);
+    fs::create_directories(fs::path(path).parent_path());
+    limiter::EnvelopeModel::train(limiter::build_dataset((dir / "data").string(), axis)).save(path);
+  }
+}
+
 class LearnedLimiter : public twin::testing::MujocoTest {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::temp_directory_path() / ("twin-learned-test-" + std::to_string(::getpid())));
-    const models::RobotDescription& r = robot();
-    std::uint64_t seed = 100;
-    for (int axis : {0, 1})
-      for (const std::string& pose : sim::pose_names())
-        for (double payload : sim::grid_payloads(pose)) {
-          sim::ExperimentSpec spec;
-          spec.joints = {axis};
-          spec.pose = pose;
-          spec.payload_kg = payload;
-          spec.seed = ++seed;
-          char name[64];
-          std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
-          const fs::path file = *dir_ / "data" / models::axis_name(axis) / name;
-          fs::create_directories(file.parent_path());
-          limiter::write_recording(file.string(), sim::run_experiment(r, spec).recording);
-        }
-    for (int axis : {0, 1}) {
-      const std::string path = limiter::envelope_path(models_dir(), axis);
-      fs::create_directories(fs::path(path).parent_path());
-      limiter::EnvelopeModel::train(limiter::build_dataset(data(), axis)).save(path);
-    }
+    record_and_train(*dir_, {0, 1}, 100, "reference");
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -294,24 +300,7 @@ class DeratedCell : public twin::testing::MujocoTest {
     std::fwrite(text.data(), 1, text.size(), f);
     std::fclose(f);
     truth_ = new std::string("cell:" + file);
-    std::uint64_t seed = 300;
-    for (const std::string& pose : sim::pose_names())
-      for (double payload : sim::grid_payloads(pose)) {
-        sim::ExperimentSpec spec;
-        spec.joints = {kA1};
-        spec.pose = pose;
-        spec.payload_kg = payload;
-        spec.seed = ++seed;
-        spec.limiter = *truth_;
-        char name[64];
-        std::snprintf(name, sizeof name, "%s_%03.0fkg.csv", pose.c_str(), payload);
-        const fs::path out = *dir_ / "data" / "A1" / name;
-        fs::create_directories(out.parent_path());
-        limiter::write_recording(out.string(), sim::run_experiment(robot(), spec).recording);
-      }
-    const std::string path = limiter::envelope_path(models_dir(), kA1);
-    fs::create_directories(fs::path(path).parent_path());
-    limiter::EnvelopeModel::train(limiter::build_dataset((*dir_ / "data").string(), kA1)).save(path);
+    record_and_train(*dir_, {kA1}, 300, *truth_);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);

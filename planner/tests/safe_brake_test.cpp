@@ -131,15 +131,20 @@ TEST(SafeBrake, LandsExactlyWithinTheLimitsNearTheMinimumTime) {
   EXPECT_LE(o.worst_j, 1 + 1e-3);
 }
 
-TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
-  std::mt19937_64 rng(11);
+// Seeded random motions of 1..7 axes under random limits, planned at 98 % of
+// them: each lands exactly and stays within them. `max_loss` > 0: the limits
+// fall by up to that share at the velocity limit. Returns the largest share of
+// the acceleration limit used.
+double drive_random_motions(std::uint64_t seed, double max_loss) {
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> dist(-2.5, 2.5), vel(0.5, 3), acc(1, 20), jerk_ratio(3, 30),
-      asym(0.4, 1.0), gain(0, 0.4);
+      asym(0.4, 1.0), gain(0, 0.4), loss(0, max_loss);
   std::uniform_int_distribution<int> axes(1, kAxes);
   const int n = property_count();
+  double largest = 0;
   for (int k = 0; k < n; ++k) {
     const double a = acc(rng);
-    PoseLimiter truth(vel(rng), a, a * jerk_ratio(rng), asym(rng), gain(rng));
+    PoseLimiter truth(vel(rng), a, a * jerk_ratio(rng), asym(rng), gain(rng), max_loss > 0 ? loss(rng) : 0.0);
     JointVector start{}, target{};
     const int moving = axes(rng);
     for (int i = 0; i < moving; ++i) {
@@ -150,46 +155,25 @@ TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) {
     options.margin = 0.98;
     options.jerk_margin = 0.98;
     const Outcome o = drive(start, target, truth, options);
-    ASSERT_EQ(o.result, Result::kFinished) << "motion " << k;
+    EXPECT_EQ(o.result, Result::kFinished) << "motion " << k;
     EXPECT_LT(o.final_error, 1e-9) << "motion " << k;
     // Planned at 98 % of the limits; the monitor's differences may see a little more
     // where the limits change within a cycle.
     EXPECT_LE(o.worst_v, 0.98 + 1e-6) << "motion " << k;
     EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
     EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
+    largest = std::max(largest, o.worst_a);
   }
+  return largest;
 }
+
+TEST(SafeBrake, RandomMotionsWithAsymmetricPoseDependentLimits) { drive_random_motions(11, 0); }
 
 // The limits fall by up to 40 % at the velocity limit: a motion planned under
 // the limits at rest would run over them at speed.
 TEST(SafeBrake, RandomMotionsWithLimitsThatFallWithSpeed) {
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> dist(-2.5, 2.5), vel(0.5, 3), acc(1, 20), jerk_ratio(3, 30),
-      asym(0.4, 1.0), gain(0, 0.4), loss(0, 0.4);
-  std::uniform_int_distribution<int> axes(1, kAxes);
-  const int n = property_count();
-  double slowest = 0;
-  for (int k = 0; k < n; ++k) {
-    const double a = acc(rng);
-    PoseLimiter truth(vel(rng), a, a * jerk_ratio(rng), asym(rng), gain(rng), loss(rng));
-    JointVector start{}, target{};
-    const int moving = axes(rng);
-    for (int i = 0; i < moving; ++i) {
-      start[i] = dist(rng);
-      target[i] = dist(rng);
-    }
-    SafeBrakeOptions options;
-    options.margin = 0.98;
-    options.jerk_margin = 0.98;
-    const Outcome o = drive(start, target, truth, options);
-    ASSERT_EQ(o.result, Result::kFinished) << "motion " << k;
-    EXPECT_LT(o.final_error, 1e-9) << "motion " << k;
-    EXPECT_LE(o.worst_v, 0.98 + 1e-6) << "motion " << k;
-    EXPECT_LE(o.worst_a, 0.99) << "motion " << k;
-    EXPECT_LE(o.worst_j, 0.99) << "motion " << k;
-    slowest = std::max(slowest, o.worst_a);
-  }
-  std::printf("[ measured ] limits falling with speed: largest share of the acceleration limit %.4f\n", slowest);
+  std::printf("[ measured ] limits falling with speed: largest share of the acceleration limit %.4f\n",
+              drive_random_motions(12, 0.4));
 }
 
 TEST(SafeBrake, StepsAllocateNothingOnceBegun) {
