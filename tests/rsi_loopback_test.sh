@@ -171,10 +171,11 @@ check "... in one line naming the pose" bash -c "test \$(wc -l < '$dir/offpose.e
 # A third sender floods the sensor client (python, on loopback): forged <Rob>s,
 # valid XML with random poses and IPOCs, some standing in the motion's pose
 # (conf1) with A2 anywhere, and junk, about RATE datagrams a second, until killed.
-forger() {  # forger PORT RATE: prints its pid
-  python3 - "$1" "$2" > /dev/null 2>&1 << 'PY' &
+forger() {  # forger PORT RATE: prints its pid once it is sending
+  rm -f "$dir/forger.ready"
+  python3 - "$1" "$2" "$dir/forger.ready" > /dev/null 2>&1 << 'PY' &
 import random, socket, sys, time
-port, rate = int(sys.argv[1]), int(sys.argv[2])
+port, rate, ready = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 rng = random.Random(7)
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
 def rob(q):
@@ -195,9 +196,11 @@ while True:
         else: d = rng.choice(junk)
         try: s.sendto(d, ("127.0.0.1", port))
         except OSError: pass
-    time.sleep(0.001)
+    if sent and ready: open(ready, "w").close(); ready = None
 PY
-  echo $!
+  local pid=$!
+  for _ in $(seq 400); do [ -e "$dir/forger.ready" ] && break; sleep 0.05; done
+  echo $pid
 }
 
 section_flood() {
@@ -236,9 +239,11 @@ p=$((port + 14))
 "$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --json > "$dir/drive2.json" &
 client=$!
 bound "$p"
-pid=$(python3 - "$p" << 'PY' > /dev/null 2>&1 & echo $!
+rm -f "$dir/forger.ready"
+pid=$(python3 - "$p" "$dir/forger.ready" << 'PY' > /dev/null 2>&1 & echo $!
 import random, socket, sys, time
 rng = random.Random(11); s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); port = int(sys.argv[1])
+open(sys.argv[2], "w").close()
 while True:
     for _ in range(5):
         q = [rng.uniform(-180, 180) for _ in range(6)]
@@ -248,6 +253,7 @@ while True:
     time.sleep(0.001)
 PY
 )
+for _ in $(seq 400); do [ -e "$dir/forger.ready" ] && break; sleep 0.05; done
 sleep 0.5
 "$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --lockstep --json > "$dir/serve2.json"
 wait "$client"
@@ -265,13 +271,15 @@ import json; i = json.load(open('$dir/drive2.json'))['ignored']; print(i); asser
 section_dead_robot() {
 # The robot dies mid-motion (kill -9) while junk keeps arriving: the client
 # reports a stop within its silence timeout, with the robot's last pose.
-local p=$((port + 15))
-"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --silence 1 --json \
-  > "$dir/dead.json" &
+# The forger sends <Rob>s in the motion's pose too: --robot names the robot.
+local p=$((port + 15)) robot_port=$((port + 9))
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle --silence 1 \
+  --robot "127.0.0.1:$robot_port" --json > "$dir/dead.json" &
 client=$!
 bound "$p"
 pid=$(forger "$p" 1000)
-"$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --json > /dev/null &
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${motion[@]}" --json \
+  > /dev/null &
 robot=$!
 sleep 1.5
 kill -9 "$robot"
