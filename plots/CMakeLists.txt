@@ -1,6 +1,6 @@
 # The gnuplot scripts of `twin plot`, built into the program (see plot_scripts.cpp.in),
 # and the command's shell test.
-set(TWIN_PLOT_KINDS prediction peaks trace stops front)
+set(TWIN_PLOT_KINDS prediction peaks trace stops front robustness)
 foreach(kind IN LISTS TWIN_PLOT_KINDS)
   file(READ ${kind}.gp TWIN_PLOT_${kind})
   # The raw string literal ends at this delimiter: a script must not contain it.

@@ -70,6 +70,7 @@ import json; s = json.load(open('$dir/rb.json'))
 for k in ['cells', 'spread', 'runs', 'reached', 'stops', 'time_ratio_mean', 'time_ratio_max', 'worst_limit_ratio']: assert k in s, k
 assert s['cells'] == 2 and s['runs'] == 48, s"
 check "robustness: a row per cell, a row per run" bash -c "test \$(wc -l < '$dir/rb/cells.csv') -eq 3 && test \$(wc -l < '$dir/rb/runs.csv') -eq 49"
+check "robustness: the plot of stops and time ratio per cell" test -s "$dir/rb/robustness.png"
 cp "$dir/rb/runs.csv" "$dir/runs_first.csv"
 start=$(date +%s.%N)
 "$twin" robustness --cells 2 --spread 0.05 --splits sync --out "$dir/rb" --json > /dev/null 2>&1

@@ -56,7 +56,7 @@ void register_tune(CLI::App& app);    // tune: (alpha, gamma) sweeps, shards and
 
 // `twin plot` (plot.cpp): a thesis-style figure from a CSV, drawn by gnuplot.
 struct PlotRequest {
-  std::string kind, in, out, title, size, unit;  // kind: prediction, compare, peaks, trace, stops, front
+  std::string kind, in, out, title, size, unit;  // kind: prediction, compare, peaks, trace, stops, front, robustness
   bool squared = false, json = false;
 };
 nlohmann::json draw_plot(const PlotRequest& request);  // the PNG's summary; throws naming the input

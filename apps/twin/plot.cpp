@@ -56,6 +56,7 @@ const std::vector<Kind>& kinds() {
        1500},
       {"stops", "stops", Input::kFolder, {"t", "v", "stop"}, {}, 1200, 700},
       {"front", "front", Input::kFile, {"alpha", "gamma", "stop_rate", "time_ratio", "pareto"}, {}, 1000, 800},
+      {"robustness", "robustness", Input::kFile, {"cell", "spread", "stops", "time_ratio_mean", "time_ratio_max"}, {}, 1000, 900},
   };
   return k;
 }
@@ -309,6 +310,8 @@ Picture prepare(const Kind& kind, const std::string& in) {
     if (c.count("reached")) p.title += c.at("reached") == "1" ? " (reached)" : " (not reached)";
   } else if (name == "front") {
     p.title = "(alpha, gamma): controlled stops against time, " + std::to_string(info.rows) + " pairs";
+  } else if (name == "robustness") {
+    p.title = "cells unlike our model: stops and time ratio, " + std::to_string(info.rows) + " cells";
   }
   p.variables = "in=" + gp_string(in) + "; ";
   return p;
@@ -516,7 +519,7 @@ void register_plot(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand("plot", "draw a thesis-style figure (PNG) from a CSV with gnuplot (plots/README.md)");
     auto* o = new PlotRequest;
-    cmd->add_option("KIND", o->kind, "prediction, compare, peaks, trace, stops or front")->required();
+    cmd->add_option("KIND", o->kind, "prediction, compare, peaks, trace, stops, front or robustness")->required();
     cmd->add_option("--in", o->in, "input CSV (a folder of trace CSVs for stops; [LABEL=]CSV,[LABEL=]CSV,... for compare)")->required();
     cmd->add_option("--out", o->out, "PNG file")->required();
     cmd->add_option("--title", o->title, "title (default: from the input's comments)");

@@ -18,7 +18,7 @@ void register_robustness(CLI::App& app) {
     std::string splits = "test,offgrid,sync";
     std::string shard = "0/1";
     std::vector<std::string> merge;
-    bool json = false;
+    bool no_plot = false, json = false;
   };
   auto* o = new Options;
   o->sweep.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -32,6 +32,7 @@ void register_robustness(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--merge", o->merge, "shards' folders, merged into --out")->expected(1, -1);
   cmd->add_option("--out", o->sweep.out, "output folder (cells.csv, runs.csv, cell_NNN/)")->required();
+  cmd->add_flag("--no-plot", o->no_plot, "no robustness.png (stops and time ratio per cell against spread)");
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("robustness", [&] {
@@ -44,6 +45,13 @@ void register_robustness(CLI::App& app) {
           o->sweep.splits.push_back(closed_loop::parse_split(split, "--splits"));
         closed_loop::parse_shard(o->shard, &o->sweep.shard_index, &o->sweep.shard_count);
         s = closed_loop::run_robustness(o->sweep);
+      }
+      if (!o->no_plot) {
+        PlotRequest plot;
+        plot.kind = "robustness";
+        plot.in = o->sweep.out + "/cells.csv";
+        plot.out = o->sweep.out + "/robustness.png";
+        draw_plot(plot);
       }
       const closed_loop::CampaignStats& st = s.stats;
       if (o->json) {
