@@ -7,9 +7,6 @@ twin="$1"
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
 source "$(dirname "$0")/support/check.sh"
-field() {  # field FILE KEY: a top-level JSON value
-  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
-}
 
 # Drawn by seed: the same seed, the same bytes; a file is never overwritten.
 "$twin" cell --random 3 --spread 0.15 --out "$dir/c3.json" > /dev/null

@@ -10,9 +10,6 @@ section="$3"
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
 source "$(dirname "$0")/support/check.sh"
-field() {  # field FILE KEY: a top-level JSON value
-  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
-}
 port=$((20000 + $$ % 2000 * 16))  # 16 ports per run: sections run in parallel
 bound() {  # bound PORT: waits (up to 20 s) until something listens on that UDP port of loopback
   local hex

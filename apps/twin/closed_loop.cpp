@@ -193,10 +193,10 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
   p.recorded = record_profile(robot, spec.motion, spec.truth, start_, target_);
   ptp_time_ = (p.recorded.states.size() - 1) * 0.004;
-  p.oracle = std::make_unique<sim::Truth>(sim::parse_truth(spec.truth), robot, payload);
   const std::vector<int>& axes = spec.motion.joints;
   if (ours) {
     if (spec.bounds == "oracle") {
+      p.oracle = std::make_unique<sim::Truth>(sim::parse_truth(spec.truth), robot, payload);
       p.source = std::make_unique<planner::LimiterBounds>(p.oracle->limiter());
     } else {
       p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "twin/limiter/learned_limiter.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/sim/truth.hpp"
 
@@ -88,7 +89,11 @@ void finish_motion_options(MotionOptions* o) {
   if (o->spec.limiter != "reference")
     throw std::invalid_argument("--truth and --limiter both name the controller's Limiter: give one");
   const sim::TruthSpec truth = sim::parse_truth(o->truth, "--truth");  // its errors name --truth
-  if (truth.kind == sim::TruthSpec::Kind::kLearned) sim::Truth(truth, models::load_default_robot(), {});
+  if (truth.kind == sim::TruthSpec::Kind::kLearned) try {
+      limiter::load_envelope_set(truth.path);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("--truth " + o->truth + ": " + e.what());
+    }
   o->spec.limiter = o->truth;
   o->truth.clear();
 }

@@ -236,8 +236,9 @@ RobustnessSummary merge_robustness(const std::vector<std::string>& dirs, const s
       const fs::path file = entry.path() / "result.json";
       if (!entry.is_directory() || entry.path().filename().string().rfind("cell_", 0) != 0 || !fs::exists(file))
         continue;
-      const CellResult c = result_of(nlohmann::json::parse(read_text(file.string())));
-      const double s = nlohmann::json::parse(read_text(file.string())).at("spread");
+      const nlohmann::json result = nlohmann::json::parse(read_text(file.string()));
+      const CellResult c = result_of(result);
+      const double s = result.at("spread");
       if (!std::isnan(spread) && s != spread)
         throw std::invalid_argument("--merge: " + file.string() + " has spread " + std::to_string(s) + ", others " +
                                     std::to_string(spread));

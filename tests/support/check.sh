@@ -15,3 +15,7 @@ fails_in_one_line() {
   check "$name: one line" test "$(wc -l < "$dir/err")" -eq 1
   check "$name: names '$word'" grep -q -- "$word" "$dir/err"
 }
+# field FILE KEY: a top-level JSON value of a summary file.
+field() {
+  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
+}
