@@ -91,6 +91,8 @@ bad "unknown limiter" "--limiter" record --limiter physics
 bad "a learned Limiter without models" "--limiter" record --limiter "learned:$dir/nowhere"
 refused "train: unknown model" "--models" train --data "$dir/grid" --models forest
 refused "evaluate: missing data folder" "--data" evaluate --data "$dir/nowhere"
+refused "bench: robustness cells" "--robustness-cells" bench --repeat 1 --robustness --robustness-cells 0
+refused "bench: robustness options without --robustness" "only with --robustness" bench --repeat 1 --robustness-spread 0.1
 printf '{"format": "twin-bounds-model 1", "kind": "xgb", "axis": "A1"}' > "$dir/models/xgb/E1.json"
 "$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models xgb --rounds 50 > /dev/null 2> "$dir/err"
 check "evaluate: a broken cached model is retrained, and says so" grep -q "retraining" "$dir/err"

@@ -282,25 +282,37 @@ TEST_F(LearnedLimiter, ChosenByName) {
 
 constexpr int kA1 = 0;
 
-// A cell whose drives lose torque at speed (and whose arm is heavier than our
-// model): the learner sees only its recordings and the nominal model. The truth
-// is used here to record and to judge, never by the learner.
-class DeratedCell : public twin::testing::MujocoTest {
+// The cell written to `file`, as a --truth.
+std::string write_cell_file(const sim::Cell& cell, const fs::path& file) {
+  std::FILE* f = std::fopen(file.c_str(), "w");
+  const std::string text = sim::write_cell(cell);
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+  return "cell:" + file.string();
+}
+
+// On the cell the learner's model is, there is no inertia to add: A1's smallest
+// nominal inertia is 12.4 N m per deg/s^2, the offset must stay under 1 % of it.
+TEST_F(LearnedLimiter, OnTheNominalCellNoInertiaOffsetIsLearned) {
+  for (int axis : {0, 1}) {
+    const limiter::EnvelopeModel model = limiter::EnvelopeModel::load(limiter::envelope_path(models_dir(), axis));
+    std::printf("[ measured ] nominal cell, %s inertia offset %.4f\n", models::axis_name(axis), model.inertia_offset());
+    EXPECT_LT(std::abs(model.inertia_offset()), 0.12) << models::axis_name(axis);
+  }
+}
+
+// A1's grid recorded under a cell (Spec::cell()) and the envelope trained on it
+// with the nominal model: the learner sees only its recordings. The truth is used
+// here to record and to judge, never by the learner.
+template <typename Spec>
+class CellFixture : public twin::testing::MujocoTest {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("twin-derated-test-" + std::to_string(::getpid())));
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("twin-" + std::string(Spec::kName) + "-test-" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
-    sim::Cell cell;
-    cell.torque_speed_derating[kA1] = 0.15;
-    cell.link_mass_scale["link_2"] = cell.link_inertia_scale["link_2"] = 1.1;
-    cell.link_mass_scale["link_3"] = cell.link_inertia_scale["link_3"] = 1.1;
-    const std::string file = (*dir_ / "cell.json").string();
-    std::FILE* f = std::fopen(file.c_str(), "w");
-    const std::string text = sim::write_cell(cell);
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-    truth_ = new std::string("cell:" + file);
-    record_and_train(*dir_, {kA1}, 300, *truth_);
+    truth_ = new std::string(write_cell_file(Spec::cell(), *dir_ / "cell.json"));
+    record_and_train(*dir_, {kA1}, Spec::kSeed, *truth_);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -312,11 +324,23 @@ class DeratedCell : public twin::testing::MujocoTest {
     return r;
   }
   static std::string models_dir() { return (*dir_ / "models").string(); }
-  static fs::path* dir_;
-  static std::string* truth_;
+  inline static fs::path* dir_ = nullptr;
+  inline static std::string* truth_ = nullptr;
 };
-fs::path* DeratedCell::dir_ = nullptr;
-std::string* DeratedCell::truth_ = nullptr;
+
+// Drives that lose torque at speed, and an arm heavier than our model.
+struct DeratedSpec {
+  static constexpr const char* kName = "derated";
+  static constexpr std::uint64_t kSeed = 300;
+  static sim::Cell cell() {
+    sim::Cell cell;
+    cell.torque_speed_derating[kA1] = 0.15;
+    cell.link_mass_scale["link_2"] = cell.link_inertia_scale["link_2"] = 1.1;
+    cell.link_mass_scale["link_3"] = cell.link_inertia_scale["link_3"] = 1.1;
+    return cell;
+  }
+};
+using DeratedCell = CellFixture<DeratedSpec>;
 
 TEST_F(DeratedCell, TheEnvelopeLearnsTheLossAtSpeedAndStaysUnderTheTruth) {
   const double rated = robot().axes[kA1].rated_velocity;
@@ -379,6 +403,66 @@ TEST_F(DeratedCell, SafeBrakeOnTheLearnedEnvelopeCausesNoStop) {
       EXPECT_LE(r.time_ratio, 1.05);
       std::printf("[ measured ] derated cell, A1 %s %3.0f kg: time ratio %.4f, largest share of a limit %.4f\n",
                   pose.c_str(), payload, r.time_ratio, r.max_limit_ratio);
+    }
+}
+
+// A1's rotor 20 % heavier than ours (an inertia our model lacks at every pose),
+// and a Limiter that leaves the motor 5 % of its torque (less than A1's friction
+// takes at speed, so the motor saturates and the recorded jerk spikes where the
+// axis catches up).
+struct HeavyRotorSpec {
+  static constexpr const char* kName = "heavy-rotor";
+  static constexpr std::uint64_t kSeed = 500;
+  static sim::Cell cell() {
+    sim::Cell cell;
+    cell.armature_scale[kA1] = 1.2;
+    cell.effort_share = 0.95;
+    return cell;
+  }
+};
+using HeavyRotorCell = CellFixture<HeavyRotorSpec>;
+
+TEST_F(HeavyRotorCell, TheEnvelopeIdentifiesTheMissingInertia) {
+  const limiter::EnvelopeModel model = limiter::EnvelopeModel::load(limiter::envelope_path(models_dir(), kA1));
+  // 20 % of the rotor's armature, per KUKA unit of acceleration (deg/s^2).
+  const double truth = 0.2 * robot().axes[kA1].armature / models::kuka_per_si(kA1);
+  std::printf("[ measured ] heavy rotor: A1 inertia offset learned %.3f, truth %.3f N m per deg/s^2\n",
+              model.inertia_offset(), truth);
+  EXPECT_GT(model.inertia_offset(), 0.75 * truth);
+  EXPECT_LT(model.inertia_offset(), 1.25 * truth);
+}
+
+// The limits at poses no recording has (the test split's payloads; the arm folded
+// as in transp with the wrist turned out as in conf2, between the recorded
+// inertias) stay within the planners' margins of the truth, the jerk included.
+TEST_F(HeavyRotorCell, TheLearnedLimitsHoldBetweenTheRecordedPoses) {
+  limiter::EnvelopeSet envelopes = limiter::load_envelope_set(models_dir());
+  for (double payload : {6.0, 76.0})
+    for (double wrist : {-120.0, -60.0, 10.0}) {
+      const models::Payload declared = models::barbell_payload(payload);
+      sim::Truth truth(sim::parse_truth(*truth_), robot(), declared);
+      limiter::LearnedLimiter learned(robot(), declared, envelopes);
+      sim::ExperimentSpec spec;
+      spec.joints = {kA1};
+      spec.pose = "transp";
+      sim::JointVector start, target;
+      sim::validate(robot(), spec, &start, &target);
+      start[4] = target[4] = models::from_kuka(4, wrist);
+      ASSERT_EQ(learned.begin_motion(start, target), limiter::Status::kOk);
+      limiter::LimiterInput at;
+      at.q = start;
+      limiter::Limits ours, real;
+      ASSERT_EQ(learned.limits(at, &ours), limiter::Status::kOk);
+      truth.limiter().limits(at, &real);
+      const limiter::AxisLimits &o = ours.axis[kA1], &t = real.axis[kA1];
+      SCOPED_TRACE(std::to_string(payload) + " kg, A5 at " + std::to_string(wrist) + " deg");
+      std::printf("[ measured ] heavy rotor, %3.0f kg, A5 %4.0f: learned / true a+ %.4f, j %.4f\n", payload, wrist,
+                  o.accel_pos / t.accel_pos, o.jerk / t.jerk);
+      EXPECT_LE(o.accel_pos, 1.01 * t.accel_pos);
+      EXPECT_LE(o.accel_neg, 1.01 * t.accel_neg);
+      EXPECT_LE(o.jerk, 1.05 * t.jerk);
+      EXPECT_GE(o.accel_pos, 0.9 * t.accel_pos);
+      EXPECT_GE(o.jerk, 0.85 * t.jerk);
     }
 }
 

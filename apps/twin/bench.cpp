@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <thread>
 #include <unistd.h>
 
 #include "closed_loop.hpp"
 #include "commands.hpp"
 #include "sensor_client.hpp"
+#include "twin/closed_loop/robustness.hpp"
 #include "twin/rsi/udp.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/models/robot.hpp"
@@ -186,6 +188,57 @@ nlohmann::json bench_rsi(const models::RobotDescription& robot, bool print) {
           {"round_trip_us", {{"p50", r.p50}, {"p99", r.p99}, {"max", r.max}}}};
 }
 
+// The wall time of a robustness sweep from nothing (a fresh folder) and its parts,
+// summed over the cells and per cell. The parts run `jobs` workers each, so
+// they add up to the wall time.
+closed_loop::RobustnessOptions robustness_bench_options(int cells, double spread) {
+  closed_loop::RobustnessOptions o;
+  o.cells = cells;
+  o.spread = spread;
+  o.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o.out = (fs::temp_directory_path() / ("twin-bench-robustness-" + std::to_string(::getpid()))).string();
+  std::string why;
+  // Its messages name the sweep's options; here they are --robustness-*.
+  if (!o.IsValid(&why)) throw std::invalid_argument("--robustness-" + why.substr(2));
+  return o;
+}
+
+nlohmann::json bench_robustness(int cells, double spread, bool print) {
+  const closed_loop::RobustnessOptions o = robustness_bench_options(cells, spread);
+  const fs::path dir = o.out;
+  fs::remove_all(dir);
+  const auto t0 = Clock::now();
+  closed_loop::RobustnessSummary s;
+  try {
+    s = closed_loop::run_robustness(o);
+  } catch (...) {
+    fs::remove_all(dir);
+    throw;
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  fs::remove_all(dir);
+  std::vector<double> record, train, plan;
+  for (const closed_loop::CellResult& c : s.cells) {
+    record.push_back(c.record_s);
+    train.push_back(c.train_s);
+    plan.push_back(c.plan_s);
+  }
+  const Percentiles r = percentiles(record), t = percentiles(train), p = percentiles(plan);
+  const auto part = [](double total, const Percentiles& per_cell) {
+    return nlohmann::json{{"total_s", total}, {"per_cell_s", {{"p50", per_cell.p50}, {"p99", per_cell.p99}, {"max", per_cell.max}}}};
+  };
+  if (print) {
+    std::printf("twin robustness --cells %d --spread %g, %d workers: %.1f s wall (%zu runs, %zu stops)\n", cells, spread,
+                o.jobs, wall, s.stats.runs, s.stats.stops);
+    std::printf("  recording %.1f s (per cell p50 %.1f  p99 %.1f  max %.1f s)\n", s.record_s, r.p50, r.p99, r.max);
+    std::printf("  training  %.1f s (per cell p50 %.1f  p99 %.1f  max %.1f s)\n", s.train_s, t.p50, t.p99, t.max);
+    std::printf("  planning  %.1f s (per cell p50 %.1f  p99 %.1f  max %.1f s)\n", s.plan_s, p.p50, p.p99, p.max);
+  }
+  return {{"cells", cells}, {"spread", spread}, {"jobs", o.jobs}, {"wall_s", wall}, {"runs", s.stats.runs},
+          {"stops", s.stats.stops}, {"recording", part(s.record_s, r)}, {"training", part(s.train_s, t)},
+          {"planning", part(s.plan_s, p)}};
+}
+
 }  // namespace
 
 void register_bench(CLI::App& app) {
@@ -196,6 +249,9 @@ void register_bench(CLI::App& app) {
     bool learning = false;
     bool planner = false;
     bool rsi = false;
+    bool robustness = false;
+    int robustness_cells = 20;
+    double robustness_spread = 0.15;
     int predictions = 20000;
     std::string data;
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
@@ -212,15 +268,22 @@ void register_bench(CLI::App& app) {
   cmd->add_flag("--rsi", o->rsi,
                 "also time the RSI client's cycle over loopback UDP: receive, parse, plan, write, send (A1, the 8 test "
                 "split motions)");
+  cmd->add_flag("--robustness", o->robustness,
+                "also time `twin robustness` from an empty folder, with its parts (recording, training, planning)");
+  cmd->add_option("--robustness-cells", o->robustness_cells, "cells of --robustness")->capture_default_str();
+  cmd->add_option("--robustness-spread", o->robustness_spread, "spread of --robustness")->capture_default_str();
   cmd->add_option("--predictions", o->predictions, "timed single predictions per model (--learning)")
       ->capture_default_str();
   cmd->add_option("--data", o->data, "recordings for --learning (default: the thesis grid, recorded on first use)");
   cmd->add_option("--joint", o->joints, "axes for --learning")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
     guarded("bench", [&] {
       if (o->repeat < 1) throw std::invalid_argument("--repeat: expected >= 1");
       if (o->predictions < 1) throw std::invalid_argument("--predictions: expected >= 1");
+      if (!o->robustness && (cmd->count("--robustness-cells") || cmd->count("--robustness-spread")))
+        throw std::invalid_argument("--robustness-cells, --robustness-spread: only with --robustness");
+      if (o->robustness) robustness_bench_options(o->robustness_cells, o->robustness_spread);
       const models::RobotDescription robot = models::load_default_robot();
       const BenchMotion motion;
       sim::JointVector start, target;
@@ -288,6 +351,8 @@ void register_bench(CLI::App& app) {
       if (o->learning) summary["learning"] = bench_learning(o->data, o->joints, o->predictions, !o->json);
       if (o->planner) summary["planner"] = bench_planner(robot, !o->json);
       if (o->rsi) summary["rsi"] = bench_rsi(robot, !o->json);
+      if (o->robustness)
+        summary["robustness"] = bench_robustness(o->robustness_cells, o->robustness_spread, !o->json);
       if (o->json) std::cout << summary.dump() << std::endl;
     });
   });

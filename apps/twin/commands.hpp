@@ -19,6 +19,11 @@
 
 namespace twin::app {
 
+// --margin of plan, plan-grid, tune and robustness (planner::SafeBrakeOptions).
+inline constexpr const char* kMarginHelp =
+    "safe-brake: share of the velocity and acceleration limits planned for (the jerk is planned at 0.9 of its "
+    "limit whatever the margin)";
+
 void register_record(CLI::App& app);
 void register_record_grid(CLI::App& app);
 void register_cell(CLI::App& app);

@@ -54,7 +54,7 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 =
                   "you name must match --data)")
       ->capture_default_str();
   cmd->add_option("--data", spec->data, "the recordings the models come from (default: the thesis grid in data/)");
-  cmd->add_option("--margin", spec->margin, "safe-brake: share of the limits planned for")->capture_default_str();
+  cmd->add_option("--margin", spec->margin, kMarginHelp)->capture_default_str();
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
   cmd->add_option("--truth", spec->truth,

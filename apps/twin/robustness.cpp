@@ -28,7 +28,7 @@ void register_robustness(CLI::App& app) {
   cmd->add_option("--splits", o->splits, "motions per cell: test, offgrid, sync, all (a list)")->capture_default_str();
   cmd->add_option("--jobs", o->sweep.jobs, "parallel workers")->capture_default_str();
   cmd->add_option("--shard", o->shard, "run the cells k with k % n == i (i/n)")->capture_default_str();
-  cmd->add_option("--margin", o->sweep.spec.margin, "safe-brake: share of the learned limits planned for")
+  cmd->add_option("--margin", o->sweep.spec.margin, kMarginHelp)
       ->capture_default_str();
   cmd->add_option("--merge", o->merge, "shards' folders, merged into --out")->expected(1, -1);
   cmd->add_option("--out", o->sweep.out, "output folder (cells.csv, runs.csv, cell_NNN/)")->required();

@@ -483,7 +483,7 @@ void register_tune(CLI::App& app) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   cmd->add_option("--truth", o->spec.truth, "the twin's Limiter: reference, or learned:DIR (a replayed cell)")
       ->capture_default_str();
-  cmd->add_option("--margin", o->spec.margin, "safe-brake: share of the limits planned for")->capture_default_str();
+  cmd->add_option("--margin", o->spec.margin, kMarginHelp)->capture_default_str();
   cmd->add_flag("--uncalibrated", o->uncalibrated,
                 "fit the envelopes without the leave-one-out and leave-one-pose-out factors: alpha and gamma alone "
                 "make them conservative");

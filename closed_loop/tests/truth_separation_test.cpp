@@ -72,7 +72,7 @@ TEST_F(TruthSeparation, ThePlannersCommandsAreTheSameUnderAnotherTruth) {
   const models::RobotDescription robot = models::load_default_robot();
   std::vector<std::vector<models::JointVector>> streams;
   std::vector<double> ptp_times;
-  for (const std::string truth : {std::string("reference"), "cell:" + cell()}) {
+  for (const std::string& truth : {std::string("reference"), "cell:" + cell()}) {
     app::ClosedLoopSpec spec;
     spec.motion.joints = {0};
     spec.motion.pose = "conf1";

@@ -17,11 +17,21 @@ using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
 // conservative factor graded by the distance to the nearest recorded pose; 4: a
 // and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3);
-// 6: the torque budget's loss with speed, the fitted torques taken back to rest.
-constexpr const char* kFormat = "twin-envelope-model 6";
+// 6: the torque budget's loss with speed, the fitted torques taken back to rest;
+// 7: the jerk peak read only where it drives |a| up, and an inertia offset.
+constexpr const char* kFormat = "twin-envelope-model 7";
 
 // Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
 constexpr int kCreditSteps = 10;
+// The inertia offset (see EnvelopeModel::train) is identified from pairs of
+// motions at the same payload whose nominal inertias differ by at least this
+// share (a pair of nearly the same inertia says nothing about an offset) and
+// whose recorded peaks differ by at least this share (peaks a cap holds equal say
+// nothing about the torque). It is kept within these shares of the smallest
+// nominal inertia of the training motions.
+constexpr double kOffsetInertiaSpread = 0.05, kOffsetPeakSpread = 0.02;
+constexpr double kOffsetLowest = -0.3, kOffsetHighest = 0.5;
+constexpr double kOffsetExplains = 0.5;
 
 // Two motions closer than this (squared, in standardized geometry units) are the
 // same pose: the grid records each pose at many payloads, and encoder noise is far
@@ -51,6 +61,19 @@ double held_peak(const std::vector<double>& values, int hold, size_t* at) {
   return best;
 }
 
+// The jerk the Limiter allows is read only where the jerk drives the acceleration
+// away from zero (a j > 0: leaving rest, the onset of braking), not where it
+// brings it back (the end of an acceleration or of a braking). There the reading
+// is not clean: where the Limiter leaves the motor less headroom than the
+// friction takes at speed (an effort share of 0.95 against A1's viscous 10 % of
+// its torque at 110 deg/s), the motor saturates, the axis lags its command and
+// catches up where the acceleration is cut, at up to 1.5x the limit. Measured on
+// random cells at spread 0.05: the learned A1 jerk came out 23-37 % over the
+// truth, and safe-brake stopped in its first cycles. Reading only the phases that
+// leave rest missed the limit on short ones (A2 lowering heavy payloads reaches its
+// acceleration within 20-40 ms) and cost 1 % of the nominal test split's time.
+double away_from_zero(double accel, double jerk) { return accel * jerk > 0 ? std::abs(jerk) : 0.0; }
+
 // A plateau of the acceleration is where the profile rides its limit: the
 // acceleration well above 0 and the jerk far below its peak (on it the limit
 // drifts with gravity and speed, a few % of the jerk limit). The filtered
@@ -63,10 +86,9 @@ constexpr int kRideTrim = 5, kRideMinSamples = 10;
 // reference Limiter refuses more).
 constexpr double kRideMinSpan = 0.2, kMaxSpeedLoss = 0.9;
 
-// Samples at (nearly) a peak that make a plateau: 40 ms for v, 12 ms for a; the
-// jerk peak is reached at the start of every motion.
+// Samples at (nearly) a peak that make a plateau: 40 ms for v, 12 ms for a (the
+// jerk's is held by its reading).
 bool dwells(const std::vector<double>& values, double peak, int target) {
-  if (target == kPeakJerk) return true;
   const int needed = target == kPeakVelocity ? 10 : 3;
   const double share = target == kPeakVelocity ? 0.999 : 0.99;
   int run = 0;
@@ -86,12 +108,14 @@ double EnvelopeModel::resisting(int target, const MotionDrive& drive) const {
 
 double EnvelopeModel::credited(int target, double g) const { return g > 0 ? g : credit_[target] * g; }
 
+double EnvelopeModel::inertia(const MotionDrive& drive) const { return drive.inertia + inertia_offset_; }
+
 double EnvelopeModel::to_fitted(int target, double peak, const MotionDrive& drive) const {
-  return target == kPeakVelocity ? peak : peak * drive.inertia + resisting(target, drive);
+  return target == kPeakVelocity ? peak : peak * inertia(drive) + resisting(target, drive);
 }
 
 double EnvelopeModel::to_peak(int target, double fitted, const MotionDrive& drive) const {
-  return target == kPeakVelocity ? fitted : (fitted - resisting(target, drive)) / drive.inertia;
+  return target == kPeakVelocity ? fitted : (fitted - resisting(target, drive)) / inertia(drive);
 }
 
 namespace {
@@ -163,22 +187,25 @@ EnvelopeData envelope_data(const Dataset& d) {
     // 100 % envelope's.
     const double n = (d.options.payload_transform ? normalized_payload(m.payload_kg) : 1.0) * m.context.speed;
     std::array<std::vector<double>, kEnvelopeTargets> series;
+    std::vector<double> driving;  // |j| where it drives |a| up, else 0
     for (size_t r = m.begin; r < m.end; ++r) {
       series[kPeakVelocity].push_back(d.y[r][kVelocity] / n);
       series[kPeakAcceleration].push_back(d.y[r][kAcceleration] / n);
       series[kPeakBraking].push_back(-d.y[r][kAcceleration] / n);
       series[kPeakJerk].push_back(std::abs(d.y[r][kJerk]) / n);
+      driving.push_back(away_from_zero(d.y[r][kAcceleration], d.y[r][kJerk]) / n);
     }
     std::array<double, kEnvelopeTargets> peak{};
     std::array<bool, kEnvelopeTargets> plateau{};
     std::array<size_t, kEnvelopeTargets> at{};  // the sample of the peak
     for (int t = 0; t < kEnvelopeTargets; ++t) {
-      if (t == kPeakJerk) peak[t] = held_peak(series[t], kJerkHold, &at[t]);
-      else
-        for (size_t k = 0; k < series[t].size(); ++k)
-          if (series[t][k] > peak[t]) peak[t] = series[t][k], at[t] = k;
+      if (t == kPeakJerk) continue;  // below: only where the jerk drives |a| up
+      for (size_t k = 0; k < series[t].size(); ++k)
+        if (series[t][k] > peak[t]) peak[t] = series[t][k], at[t] = k;
       plateau[t] = peak[t] > 0 && dwells(series[t], peak[t], t);
     }
+    peak[kPeakJerk] = held_peak(driving, kJerkHold, &at[kPeakJerk]);
+    plateau[kPeakJerk] = peak[kPeakJerk] > 0;
     // The speed the axis really had (a program at level p moves at p times the
     // envelope's velocity), where each peak was reached and along each plateau.
     const auto speed_at = [&](size_t k) { return series[kPeakVelocity][k] * m.context.speed; };
@@ -303,25 +330,31 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   // takes half, a real KR C4 its own): the one whose fit extrapolates best across
   // the recorded poses (the largest worst leave-one-pose-out factor) is taken.
   // The torque's loss with speed depends on the credit too (gravity changes
-  // along a plateau of A2, A3, A5), so it is fitted again with each.
+  // along a plateau of A2, A3, A5), so it is fitted again with each. Then the
+  // inertia our model lacks (fit_inertia_offset), and the credit again with it.
   const auto fit = [&](const std::array<double, kEnvelopeTargets>& credit) {
     m.credit_ = credit;
     m.fit_speed_loss();
     m.fill_fitted(peaks, speeds);
     m.calibrate();
   };
-  std::array<double, kEnvelopeTargets> best_credit{1, 1, 1, 1}, best_worst{-1, -1, -1, -1};
-  for (int step = 0; step <= kCreditSteps; ++step) {
-    const double credit = static_cast<double>(step) / kCreditSteps;
-    fit({1, credit, credit, 1});
-    for (int t : {kPeakAcceleration, kPeakBraking}) {
-      const auto& steps = m.geometry_steps_[t];
-      const double worst = steps.empty() ? m.factor_[t] : steps.back().second;
-      if (worst > best_worst[t] + 1e-12) best_worst[t] = worst, best_credit[t] = credit;
+  const auto best_credit = [&] {
+    std::array<double, kEnvelopeTargets> best{1, 1, 1, 1}, best_worst{-1, -1, -1, -1};
+    for (int step = 0; step <= kCreditSteps; ++step) {
+      const double credit = static_cast<double>(step) / kCreditSteps;
+      fit({1, credit, credit, 1});
+      // Both accelerations share one fit per credit; each keeps its own best.
+      for (int t : {kPeakAcceleration, kPeakBraking}) {
+        const auto& steps = m.geometry_steps_[t];
+        const double worst = steps.empty() ? m.factor_[t] : steps.back().second;
+        if (worst > best_worst[t] + 1e-12) best_worst[t] = worst, best[t] = credit;
+      }
     }
-  }
-  // Both accelerations share one fit per credit; each keeps its own best.
-  fit(best_credit);
+    return best;
+  };
+  fit(best_credit());
+  m.fit_inertia_offset();
+  fit(best_credit());
   if (!m.calibrated_) {
     m.factor_.fill(1);
     for (auto& steps : m.geometry_steps_) steps.clear();
@@ -329,6 +362,49 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   m.rides_.clear();
   m.set_smallest_peaks();
   return m;
+}
+
+void EnvelopeModel::fit_inertia_offset() {
+  // Where the Limiter caps torque, a torque-limited peak a at a pose of true
+  // inertia M + offset and holding torque g takes the same budget everywhere:
+  // a (M + offset) + g = B. Our nominal M_ii misses what is the same at every pose
+  // (the rotor's armature, a share of the links' masses), and then the fitted
+  // torque drifts with the pose: measured on a random cell at spread 0.15 whose
+  // A1 armature is 14 % over ours, the nominal M_ii over the true one is 0.905
+  // in the folded poses and 0.958 in the stretched ones; a pose between them (a
+  // synchronized motion with A5 turned out) was predicted 6 % over its true
+  // acceleration and safe-brake stopped. The leave-one-pose-out factors do not
+  // see it: every recorded pose has a neighbour of nearly its inertia.
+  // So the offset is the least-squares one over pairs (i, j) at one payload:
+  // y_i - y_j + offset (a_i - a_j) = 0, y the fitted torques with no offset.
+  inertia_offset_ = 0;
+  double smallest = INFINITY;
+  for (const MotionDrive& drive : drive_) smallest = std::min(smallest, drive.inertia);
+  double num = 0, den = 0, spread = 0;
+  for (int t : {kPeakAcceleration, kPeakBraking})
+    for (size_t i = 0; i < y_.size(); ++i)
+      for (size_t j = i + 1; j < y_.size(); ++j) {
+        if (std::isnan(y_[i][t]) || std::isnan(y_[j][t]) || std::abs(x_[i][0] - x_[j][0]) > 1e-9) continue;
+        const double mi = drive_[i].inertia, mj = drive_[j].inertia;
+        const double ai = to_peak(t, y_[i][t], drive_[i]), aj = to_peak(t, y_[j][t], drive_[j]);
+        if (std::abs(mi - mj) < kOffsetInertiaSpread * std::max(mi, mj) ||
+            std::abs(ai - aj) < kOffsetPeakSpread * std::max(ai, aj))
+          continue;
+        // Relative to the pair's torque, so that heavy and light payloads count alike.
+        const double w = 1 / (y_[i][t] * y_[j][t]);
+        num += w * (y_[i][t] - y_[j][t]) * (ai - aj);
+        spread += w * (y_[i][t] - y_[j][t]) * (y_[i][t] - y_[j][t]);
+        den += w * (ai - aj) * (ai - aj);
+      }
+  // Kept only where it explains most of the torques' differences between poses
+  // (the share num^2 / (den spread) of them it removes): elsewhere they come from
+  // what an offset is not, and the kernel fit over the geometry keeps them.
+  // Measured: A1 on cells 14-15 % off in armature 0.93-0.96, on the nominal cell
+  // 0.68 (an offset of 0.2 % of the inertia); A3 0.01-0.11 on every cell tried,
+  // nominal included (gravity dominates its torque; an offset of 14 % taken from
+  // there slowed the nominal test split).
+  if (den > 0 && spread > 0 && num * num >= kOffsetExplains * den * spread && std::isfinite(smallest))
+    inertia_offset_ = std::clamp(-num / den, kOffsetLowest * smallest, kOffsetHighest * smallest);
 }
 
 void EnvelopeModel::fit_speed_loss() {
@@ -355,7 +431,7 @@ void EnvelopeModel::fit_speed_loss() {
       const int t = i == 0 ? kPeakAcceleration : kPeakBraking;
       double n = 0, sv = 0, st = 0, svv = 0, svt = 0, low = INFINITY, high = 0;
       for (const RideSample& k : ride) {
-        const double tau = k.accel * drive_[r].inertia + credited(t, k.resist);
+        const double tau = k.accel * inertia(drive_[r]) + credited(t, k.resist);
         n += 1, sv += k.speed, st += tau, svv += k.speed * k.speed, svt += k.speed * tau;
         low = std::min(low, k.speed), high = std::max(high, k.speed);
       }
@@ -526,7 +602,7 @@ Status EnvelopeModel::predict_raw(const EnvelopeFeatures& x, const MotionDrive& 
     out->peak[t] = std::min(largest, peak);
     // d peak / d|v| of the torque budget (1 - loss |v|): taken from the fit as it
     // is, not from the cap (a capped peak then falls faster than the truth's).
-    out->loss[t] = t == kPeakVelocity ? 0 : y * speed_loss_ / drive.inertia;
+    out->loss[t] = t == kPeakVelocity ? 0 : y * speed_loss_ / inertia(drive);
   }
   return Status::kOk;
 }
@@ -594,6 +670,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"drive", drive},
                     {"gravity_credit", credit_},
                     {"speed_loss", speed_loss_},
+                    {"inertia_offset", inertia_offset_},
                     {"y", y}};
   write_file_atomically(path, doc.dump() + "\n");
 }
@@ -632,12 +709,15 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     m.x_ = doc.at("x").get<std::vector<EnvelopeFeatures>>();
     m.credit_ = doc.at("gravity_credit").get<std::array<double, kEnvelopeTargets>>();
     m.speed_loss_ = doc.at("speed_loss").get<double>();
+    m.inertia_offset_ = doc.at("inertia_offset").get<double>();
+    if (!std::isfinite(m.inertia_offset_)) throw std::runtime_error(path + ": inertia_offset: expected a number");
     if (!(m.speed_loss_ >= 0 && std::isfinite(m.speed_loss_)))
       throw std::runtime_error(path + ": speed_loss: expected >= 0");
     for (double c : m.credit_)
       if (!(c >= 0 && c <= 1)) throw std::runtime_error(path + ": gravity_credit: expected 0 <= credit <= 1");
     for (const auto& row : doc.at("drive").get<std::vector<std::array<double, 1 + kEnvelopeTargets>>>()) {
-      if (!(row[0] > 0)) throw std::runtime_error(path + ": drive: expected an inertia > 0 first per motion");
+      if (!(row[0] > 0 && row[0] + m.inertia_offset_ > 0))
+        throw std::runtime_error(path + ": drive: expected an inertia > 0 (with inertia_offset) first per motion");
       MotionDrive d;
       d.inertia = row[0];
       for (int t = 0; t < kEnvelopeTargets; ++t) d.resist[t] = row[1 + t];

@@ -30,7 +30,9 @@
 // motion that never reaches its velocity limit says nothing about it. The tool
 // enters through its mass and the rigid-body model.
 // The jerk peak is the largest level held for 20 ms (the recorded jerk rings past
-// the limit for a few samples where a jerk phase ends; see envelope.cpp).
+// the limit for a few samples where a jerk phase ends) where the jerk drives the
+// acceleration away from zero (where it brings it back, a saturated motor's
+// catching up reads over the limit; see envelope.cpp).
 // Each peak is finally scaled down by its leave-one-out worst case (see
 // conservative_factor): a controller or planner that trusts it stays under the
 // recorded peaks.
@@ -185,6 +187,10 @@ class EnvelopeModel {
   // budget at speed is budget(0) (1 - speed_loss |v|), for a and j alike. Fitted
   // on the recorded plateaus (see envelope.cpp), 0 when they show none.
   double speed_loss() const { return speed_loss_; }
+  // The inertia added to the nominal model's M_ii at every pose (KUKA units, as
+  // MotionDrive::inertia; may be negative), identified from pairs of recorded
+  // peaks at one payload and different inertias (see fit_inertia_offset).
+  double inertia_offset() const { return inertia_offset_; }
 
  private:
   // From x_, y_, drive_: factor_ and geometry_steps_.
@@ -196,6 +202,7 @@ class EnvelopeModel {
   // peak and back.
   double resisting(int target, const MotionDrive& drive) const;
   double credited(int target, double resist) const;  // the same for one holding torque
+  double inertia(const MotionDrive& drive) const;      // with inertia_offset_
   double to_fitted(int target, double peak, const MotionDrive& drive) const;
   double to_peak(int target, double fitted, const MotionDrive& drive) const;
 
@@ -227,10 +234,13 @@ class EnvelopeModel {
   // the fitted values at rest, from `peaks` and `speeds` (the recorded ones, where
   // they were reached).
   void fit_speed_loss();
+  // From y_ (fitted with no offset), x_ and drive_: inertia_offset_.
+  void fit_inertia_offset();
   void fill_fitted(const std::vector<std::array<double, kEnvelopeTargets>>& peaks,
                    const std::vector<std::array<double, kEnvelopeTargets>>& speeds);
   double speed_loss_ = 0;
   double rest_loss_ = 0;  // the smallest a plateau shows: for training only
+  double inertia_offset_ = 0;
   // The training motions' plateaus (not stored: only what they gave, speed_loss_).
   std::vector<std::array<std::vector<RideSample>, 2>> rides_;
   // Per peak, the share of a helping (negative) resisting torque the fit counts.
