@@ -91,6 +91,15 @@ bad "unknown limiter" "--limiter" record --limiter physics
 bad "a learned Limiter without models" "--limiter" record --limiter "learned:$dir/nowhere"
 refused "train: unknown model" "--models" train --data "$dir/grid" --models forest
 refused "evaluate: missing data folder" "--data" evaluate --data "$dir/nowhere"
+# Every option acts or is refused; a misspelled option or command gets the nearest.
+refused "plan --speed (a closed loop streams at the limits)" "option of record" plan --speed 50
+refused "plan --limiter (its truth is --truth)" "option of record" plan --limiter learnt:x
+refused "model --speed" "option of record" model --speed 50
+refused "drive --limiter" "option of record" drive --listen 127.0.0.1:0 --limiter learned:nowhere
+refused "a misspelled option" "did you mean --bounds" plan --bouds real
+refused "a misspelled command" "did you mean plan" plna
+refused "no command" "a command is required"
+check "twin --version" bash -c "'$twin' --version | grep -q '^twin [0-9]'"
 refused "bench: robustness cells" "--robustness-cells" bench --repeat 1 --robustness --robustness-cells 0
 refused "bench: robustness options without --robustness" "only with --robustness" bench --repeat 1 --robustness-spread 0.1
 printf '{"format": "twin-bounds-model 1", "kind": "xgb", "axis": "A1"}' > "$dir/models/xgb/E1.json"

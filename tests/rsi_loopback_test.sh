@@ -21,16 +21,18 @@ bound() {  # bound PORT: waits (up to 20 s) until something listens on that UDP 
   echo "nothing listens on UDP port $1" >&2
   return 1
 }
-motion=(--joint A2 --pose conf1 --payload 76 --seed 3)
+motion=(--joint A2 --pose conf1 --payload 76)
+# The robot side (serve, and plan as its reference) also takes the seed of its monitor's jitter.
+seeded=("${motion[@]}" --seed 3)
 
 section_lockstep() {
 "$twin" drive --config "$config" --listen "127.0.0.1:$port" "${motion[@]}" --bounds oracle --json > "$dir/drive.json" &
 client=$!
 bound "$port"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$port" "${motion[@]}" --lockstep --log "$dir/rob.log" \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$port" "${seeded[@]}" --lockstep --log "$dir/rob.log" \
   --json > "$dir/serve.json"
 wait "$client"
-"$twin" plan "${motion[@]}" --bounds oracle --json > "$dir/plan.json"
+"$twin" plan "${seeded[@]}" --bounds oracle --json > "$dir/plan.json"
 check "lock-step: no late packets" test "$(field "$dir/serve.json" late_packets)" = 0
 check "lock-step: ended by the client's Stop" test "$(field "$dir/serve.json" ended_by)" = "client stop"
 check "lock-step: the client reached the target" test "$(field "$dir/drive.json" reached)" = True
@@ -44,7 +46,7 @@ assert a == b, (a, b)"
   > "$dir/drive_rel.json" &
 client=$!
 bound "$((port + 7))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 7))" "${motion[@]}" --lockstep --relative \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 7))" "${seeded[@]}" --lockstep --relative \
   --json > "$dir/serve_rel.json"
 wait "$client"
 check "relative: the client reached the target" test "$(field "$dir/drive_rel.json" reached)" = True
@@ -94,7 +96,7 @@ check "import: ... and nothing written" test ! -e "$dir/bad.csv"
 
 section_timeout() {
 # Nobody answers: after exactly --timeout late packets the robot stops (RSI timeout).
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${motion[@]}" --timeout 10 --json > "$dir/silent.json"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${seeded[@]}" --timeout 10 --json > "$dir/silent.json"
 check "silent client: exactly Timeout late packets" test "$(field "$dir/silent.json" late_packets)" = 10
 check "silent client: an RSI timeout" test "$(field "$dir/silent.json" ended_by)" = timeout
 }
@@ -105,7 +107,7 @@ section_axiscorrmon() {
   > "$dir/drive2.json" &
 client=$!
 bound "$((port + 2))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 2))" "${motion[@]}" --lockstep --max-correction 5 \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 2))" "${seeded[@]}" --lockstep --max-correction 5 \
   --json > "$dir/mon.json"
 kill "$client" 2> /dev/null
 wait "$client" 2> /dev/null
@@ -118,7 +120,7 @@ section_limiter_violation() {
   > "$dir/drive3.json" &
 client=$!
 bound "$((port + 3))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 3))" "${motion[@]}" --lockstep --jitter 0.05 --json \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 3))" "${seeded[@]}" --lockstep --jitter 0.05 --json \
   > "$dir/stop.json"
 kill "$client" 2> /dev/null
 wait "$client" 2> /dev/null
@@ -134,7 +136,7 @@ section_restart() {
   --json > "$dir/crash.json" &
 client=$!
 bound "$((port + 4))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 4))" "${motion[@]}" --lockstep --json > "$dir/crashed.json"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 4))" "${seeded[@]}" --lockstep --json > "$dir/crashed.json"
 wait "$client"
 check "client crash: the robot stops under control" test "$(field "$dir/crashed.json" ended_by)" = "controlled stop"
 check "client crash: ... and says the correction was held" grep -q "HOLDON held the last correction" "$dir/crashed.json"
@@ -144,7 +146,7 @@ check "client crash: the robot stands mid-motion" python3 -c "assert -135 < $sto
   > "$dir/restarted.json" 2> "$dir/restarted.err" &
 client=$!
 bound "$((port + 5))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 5))" "${motion[@]}" --start="$stopped_at" --lockstep \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 5))" "${seeded[@]}" --start="$stopped_at" --lockstep \
   --json > "$dir/resumed.json"
 wait "$client"
 check "client restart: planned from the robot's pose" grep -q "robot's pose at RSI start" "$dir/restarted.err"
@@ -204,7 +206,7 @@ section_flood() {
 # drive locks onto its robot (serve's fixed address): forged <Rob>s and junk,
 # flooding from before the robot starts, never step the plan. The motion is the
 # one twin plan gives, to the last digit, and the forgeries are counted.
-"$twin" plan "${motion[@]}" --bounds oracle --json > "$dir/plan.json"
+"$twin" plan "${seeded[@]}" --bounds oracle --json > "$dir/plan.json"
 local p=$((port + 12)) robot_port=$((port + 13))
 "$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle \
   --robot "127.0.0.1:$robot_port" --json > "$dir/drive.json" 2> "$dir/drive.err" &
@@ -212,7 +214,7 @@ client=$!
 bound "$p"
 pid=$(forger "$p" 5000)
 sleep 0.5
-"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${motion[@]}" --lockstep \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${seeded[@]}" --lockstep \
   --json > "$dir/serve.json"
 wait "$client"
 kill "$pid" 2> /dev/null
@@ -252,7 +254,7 @@ PY
 )
 for _ in $(seq 400); do [ -e "$dir/forger.ready" ] && break; sleep 0.05; done
 sleep 0.5
-"$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --lockstep --json > "$dir/serve2.json"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${seeded[@]}" --lockstep --json > "$dir/serve2.json"
 wait "$client"
 kill "$pid" 2> /dev/null
 wait "$pid" 2> /dev/null
@@ -275,7 +277,7 @@ local p=$((port + 15)) robot_port=$((port + 9))
 client=$!
 bound "$p"
 pid=$(forger "$p" 1000)
-"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${motion[@]}" --json \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${seeded[@]}" --json \
   > /dev/null &
 robot=$!
 sleep 1.5
@@ -354,7 +356,7 @@ section_bad_replies() {  # MODE: wrong-ipoc, junk, oversized or third
   local pid
   pid=$(responder "$mode" "$p")
   bound "$p"
-  "$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${motion[@]}" --timeout 10 --json > "$dir/$mode.json"
+  "$twin" serve --config "$config" --sensor "127.0.0.1:$p" "${seeded[@]}" --timeout 10 --json > "$dir/$mode.json"
   kill "$pid" 2> /dev/null
   wait "$pid" 2> /dev/null
   check "$mode replies: exactly Timeout late packets" test "$(field "$dir/$mode.json" late_packets)" = 10
@@ -371,7 +373,7 @@ section_axiscorr() {
 # A correction beyond AXISCORR: clamped, the robot stays at the limit.
 pid=$(responder ramp "$((port + 10))")
 bound "$((port + 10))"
-"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 10))" "${motion[@]}" --lockstep --corr-limit 0.02 \
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 10))" "${seeded[@]}" --lockstep --corr-limit 0.02 \
   --max-cycles 600 --json > "$dir/clamp.json"
 kill "$pid" 2> /dev/null
 wait "$pid" 2> /dev/null

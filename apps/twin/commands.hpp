@@ -115,9 +115,13 @@ struct MotionOptions {
   std::string truth;  // --truth: the cell the twin plays; becomes spec.limiter
   sim::ExperimentSpec spec;
 };
-// `with_truth`: also --truth (the commands whose closed loop has its own, and
-// `twin model`, which compares against it, take it elsewhere).
-void add_motion_options(CLI::App* cmd, MotionOptions* options, bool with_truth = true);
+// Which of the motion's options a command takes besides the motion itself
+// (--joint, --pose, --payload, --disc-offset, --start, --target): only those it
+// acts on, so that no option is silently ignored (a closed loop streams at the
+// limits, so --speed has nothing to act on there; its truth is --truth of the
+// closed-loop options).
+enum MotionOptionSet : unsigned { kMotionOnly = 0, kWithSpeed = 1, kWithSeed = 2, kWithLimiter = 4, kWithTruth = 8 };
+void add_motion_options(CLI::App* cmd, MotionOptions* options, unsigned with);
 // Fills options->spec.joints from options->joints, and spec.limiter from --truth
 // (refused beside --limiter: both name the controller's Limiter).
 void finish_motion_options(MotionOptions* options);

@@ -1,19 +1,97 @@
 // `twin`: the one command-line program wiring the libraries together.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "twin/models/robot.hpp"
+
+namespace {
+
+// Edits (insert, delete, replace) from a to b.
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean X?)" for the nearest of `names`, if it is near enough to be a typo.
+std::string suggestion(const std::string& word, const std::vector<std::string>& names) {
+  std::string best;
+  size_t best_distance = std::max<size_t>(2, word.size() / 3) + 1;
+  for (const std::string& name : names) {
+    const size_t d = edit_distance(word, name);
+    if (d < best_distance) best_distance = d, best = name;
+  }
+  return best.empty() ? "" : " (did you mean " + best + "?)";
+}
+
+// The command the user named (the deepest one parsed), or the program itself.
+const CLI::App* named_command(const CLI::App& app) {
+  const CLI::App* at = &app;
+  for (bool deeper = true; deeper;) {
+    deeper = false;
+    for (const CLI::App* sub : at->get_subcommands()) at = sub, deeper = true;
+  }
+  return at;
+}
+
+// A parse error in one line, naming what was wrong and, for a misspelled option
+// or command, the nearest right one.
+int report_parse_error(const CLI::App& app, const CLI::ParseError& e, int argc, char** argv) {
+  const CLI::App* command = named_command(app);
+  const std::string who = command == &app ? "twin" : "twin " + command->get_name();
+  std::string text = e.what();
+  if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr) {
+    std::vector<std::string> names;
+    for (const CLI::Option* option : command->get_options())
+      for (const std::string& name : option->get_lnames()) names.push_back("--" + name);
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg.rfind("--", 0) != 0) continue;
+      const std::string name = arg.substr(0, arg.find('='));
+      if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+      // An option of other commands: say which, rather than suggest a lookalike.
+      std::string takers;
+      for (const CLI::App* other : app.get_subcommands({}))
+        for (const CLI::Option* option : other->get_options())
+          for (const std::string& long_name : option->get_lnames())
+            if ("--" + long_name == name && takers.find(" " + other->get_name() + ",") == std::string::npos)
+              takers += " " + other->get_name() + ",";
+      if (!takers.empty()) takers.pop_back();
+      text = takers.empty() ? "unknown option " + name + suggestion(name, names)
+                            : name + " does not act here: it is an option of" + takers;
+      break;
+    }
+  }
+  if (command == &app && dynamic_cast<const CLI::RequiredError*>(&e) != nullptr && app.get_subcommands().empty())
+    text = "a command is required; twin --help lists them";
+  std::fprintf(stderr, "%s: %s\n", who.c_str(), text.c_str());
+  return e.get_exit_code();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   twin::models::install_mujoco_handlers();
   CLI::App app{"KR 210 R2700 extra digital twin: recordings, Limiter, planning"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all");
+  app.set_version_flag("--version", std::string("twin ") + TWIN_VERSION);
   twin::app::register_record(app);
   twin::app::register_record_grid(app);
   twin::app::register_demo(app);
@@ -29,10 +107,26 @@ int main(int argc, char** argv) {
   twin::app::register_plot(app);
   twin::app::register_tune(app);
   twin::app::register_robustness(app);
+  // A first word that is no command: say so (CLI11 says "A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> commands;
+    for (const CLI::App* sub : app.get_subcommands({})) commands.push_back(sub->get_name());
+    if (std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
+      std::fprintf(stderr, "twin: unknown command \"%s\"%s; twin --help lists them\n", argv[1],
+                   suggestion(argv[1], commands).c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return report_parse_error(app, e, argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "twin: %s\n", e.what());
     return 2;

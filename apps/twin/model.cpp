@@ -88,7 +88,7 @@ void register_model(CLI::App& app) {
     bool json = false;
   };
   auto* o = new Options;
-  add_motion_options(cmd, &o->motion, false);
+  add_motion_options(cmd, &o->motion, kWithLimiter);
   cmd->add_option("--truth", o->truth,
                   "the cell whose limits are printed: reference or cell:FILE (twin cell); --limiter is compared to it")
       ->capture_default_str();

@@ -156,7 +156,7 @@ void register_plan(CLI::App& app) {
   auto* json = new bool(false);
   auto* trace = new std::string;
   auto* recording = new std::string;
-  add_motion_options(cmd, motion, false);
+  add_motion_options(cmd, motion, kWithSeed);
   add_closed_loop_options(cmd, spec);
   cmd->add_option("--trace", *trace, "write every cycle (command, its derivatives, the true limits) to this CSV");
   cmd->add_option("--recording", *recording, "write the run's measured positions as a recording (twin render draws it)");

@@ -62,7 +62,7 @@ ProfileSummary summarize(const limiter::Recording& recording, int axis, const li
   return s;
 }
 
-void add_motion_options(CLI::App* cmd, MotionOptions* o, bool with_truth) {
+void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
   cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")
       ->capture_default_str();
   cmd->add_option("--pose", o->spec.pose, "thesis pose: transp, shorter, conf1, conf2")->capture_default_str();
@@ -73,12 +73,14 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o, bool with_truth) {
       ->delimiter(',');
   cmd->add_option("--target", o->spec.target_kuka, "target of each moving axis, deg (E1 mm); default: pose table")
       ->delimiter(',');
-  cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent")->capture_default_str();
-  cmd->add_option("--seed", o->spec.seed, "seed of the measurement noise")->capture_default_str();
-  cmd->add_option("--limiter", o->spec.limiter,
-                  "the controller's Limiter: reference (physics) or learned:DIR (a model folder of twin train)")
-      ->capture_default_str();
-  if (with_truth)
+  if (with & kWithSpeed) cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent")->capture_default_str();
+  if (with & kWithSeed)
+    cmd->add_option("--seed", o->spec.seed, "seed of the measurement noise")->capture_default_str();
+  if (with & kWithLimiter)
+    cmd->add_option("--limiter", o->spec.limiter,
+                    "the controller's Limiter: reference (physics) or learned:DIR (a model folder of twin train)")
+        ->capture_default_str();
+  if (with & kWithTruth)
     cmd->add_option("--truth", o->truth,
                     "the cell the twin plays: reference, cell:FILE (twin cell) or learned:DIR; as --limiter");
 }
@@ -147,7 +149,7 @@ void register_record(CLI::App& app) {
   auto* o = new MotionOptions;  // lives as long as the app
   auto* out = new std::string;
   auto* json = new bool(false);
-  add_motion_options(cmd, o);
+  add_motion_options(cmd, o, kWithSpeed | kWithSeed | kWithLimiter | kWithTruth);
   cmd->add_option("--out", *out, "recording file (CSV)")->required();
   cmd->add_flag("--json", *json, "print one JSON summary line last");
   cmd->callback([o, out, json] {

@@ -445,7 +445,7 @@ void register_rsi_endpoints(CLI::App& app) {
     cmd->add_option("--config", o->config, "RSI Ethernet config XML (default: the shipped example, built in)");
     cmd->add_option("--sensor", o->sensor, "the sensor's ADDR:PORT (where <Rob> goes)")->required();
     cmd->add_option("--bind", o->bind, "this robot's own ADDR:PORT")->capture_default_str();
-    add_motion_options(cmd, &o->motion);
+    add_motion_options(cmd, &o->motion, kWithSeed | kWithLimiter | kWithTruth);
     cmd->add_flag("--lockstep", o->lockstep, "wait for each reply instead of the 4 ms wall clock (same results, faster)");
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous cycle (RSI_ON #RELATIVE)");
     cmd->add_option("--timeout", o->timeout, "late packets in a row before the RSI timeout")->capture_default_str();
@@ -480,7 +480,7 @@ void register_rsi_endpoints(CLI::App& app) {
     auto* o = new DriveOptions;
     cmd->add_option("--config", o->config, "the cell's RSI Ethernet config XML (default: the shipped example, built in)");
     cmd->add_option("--listen", o->listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
-    add_motion_options(cmd, &o->motion, false);
+    add_motion_options(cmd, &o->motion, kMotionOnly);
     add_closed_loop_options(cmd, &o->spec, true);
     cmd->add_flag("--relative", o->relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
     cmd->add_option("--settle", o->settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
