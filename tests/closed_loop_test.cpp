@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "mujoco_test_env.hpp"
-#include "sensor_client.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
 
 namespace twin::app {
 namespace {

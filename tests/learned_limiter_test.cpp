@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <unistd.h>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "mujoco_test_env.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"

@@ -1,8 +1,3 @@
-# The closed loop, wired once, for `twin plan`, plan-grid, the tests and the RSI endpoints.
-add_library(twin_closed_loop closed_loop.cpp sensor_client.cpp)
-target_include_directories(twin_closed_loop PUBLIC .)
-target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter twin_rsi)
-
 add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp render.cpp plot.cpp demo.cpp tune.cpp robustness.cpp)
 target_compile_definitions(twin PRIVATE TWIN_VERSION="${PROJECT_VERSION}")
 target_link_libraries(twin PRIVATE twin_campaigns twin_closed_loop twin_renders twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11

@@ -9,9 +9,9 @@
 #include <thread>
 #include <unistd.h>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
-#include "sensor_client.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
 #include "twin/closed_loop/robustness.hpp"
 #include "twin/rsi/udp.hpp"
 #include "twin/limiter/reference_limiter.hpp"

@@ -11,7 +11,7 @@
 #include <iostream>
 #include <thread>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 #include "rsi_endpoints.hpp"
 #include "twin/limiter/bounds_predictor.hpp"

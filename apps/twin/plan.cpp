@@ -8,7 +8,7 @@
 #include <random>
 #include <thread>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 
 namespace twin::app {

@@ -15,10 +15,10 @@
 #include <memory>
 #include <optional>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 #include "rsi_endpoints.hpp"
-#include "sensor_client.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
 #include "twin/limiter/reference_limiter.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 #include "twin/planner/following_monitor.hpp"
 #include "twin/rsi/udp.hpp"

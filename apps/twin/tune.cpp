@@ -16,7 +16,7 @@
 #include <map>
 #include <thread>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/recording.hpp"

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <unistd.h>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "mujoco_test_env.hpp"
 #include "twin/closed_loop/campaign.hpp"
 #include "twin/limiter/dataset.hpp"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "twin/models/robot.hpp"
 
 namespace twin::closed_loop {

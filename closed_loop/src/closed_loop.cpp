@@ -6,7 +6,7 @@
 //   profile's state (figure 5-1); real: applied to the planner's own state (figure
 //   5-7). safe-brake asks limits along its own path either way, from the learned
 //   envelope (envelope.hpp), so for it artificial and real are the same.
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -5,7 +5,7 @@
 
 #include <string_view>
 
-#include "closed_loop.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
 #include "twin/planner/following_monitor.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"

@@ -1,4 +1,4 @@
-#include "sensor_client.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
 
 #include <algorithm>
 
