@@ -99,6 +99,14 @@ refused "drive --limiter" "option of record" drive --listen 127.0.0.1:0 --limite
 refused "a misspelled option" "did you mean --bounds" plan --bouds real
 refused "a misspelled command" "did you mean plan" plna
 refused "no command" "a command is required"
+# With --json an error still prints one JSON line (stdout), the one-line error on stderr.
+"$twin" record --pose nowhere --out "$dir/j.csv" --json > "$dir/err.json" 2> /dev/null
+check "an error with --json: one JSON line naming the error" python3 -c "
+import json; lines = open('$dir/err.json').read().splitlines(); assert len(lines) == 1, lines
+e = json.loads(lines[0]); assert e['command'] == 'twin record' and '--pose' in e['error'], e"
+"$twin" plan --bouds real --json > "$dir/err.json" 2> /dev/null
+check "a parse error with --json: one JSON line" python3 -c "
+import json; e = json.loads(open('$dir/err.json').read()); assert 'did you mean --bounds' in e['error'], e"
 check "twin --version" bash -c "'$twin' --version | grep -q '^twin [0-9]'"
 refused "bench: robustness cells" "--robustness-cells" bench --repeat 1 --robustness --robustness-cells 0
 refused "bench: robustness options without --robustness" "only with --robustness" bench --repeat 1 --robustness-spread 0.1

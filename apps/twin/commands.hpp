@@ -79,6 +79,11 @@ using closed_loop::record_grid;
 // Commands run inside CLI11 callbacks; they report their status here.
 int exit_code();
 void set_exit_code(int code);
+// With --json on the command line, an error also prints one JSON line on stdout,
+// {"command": ..., "error": ...}, so that a script reading the summary line gets
+// the error there too.
+void set_json_errors(bool on);
+void report_error(const std::string& command, const std::string& message);
 
 // Runs `body`, turning any exception into "twin <command>: message" and exit 2.
 template <typename F>
@@ -86,7 +91,7 @@ void guarded(const char* command, F&& body) {
   try {
     body();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "twin %s: %s\n", command, e.what());
+    report_error(std::string("twin ") + command, e.what());
     set_exit_code(2);
   }
 }

@@ -80,7 +80,7 @@ int report_parse_error(const CLI::App& app, const CLI::ParseError& e, int argc, 
   }
   if (command == &app && dynamic_cast<const CLI::RequiredError*>(&e) != nullptr && app.get_subcommands().empty())
     text = "a command is required; twin --help lists them";
-  std::fprintf(stderr, "%s: %s\n", who.c_str(), text.c_str());
+  twin::app::report_error(who, text);
   return e.get_exit_code();
 }
 
@@ -107,13 +107,15 @@ int main(int argc, char** argv) {
   twin::app::register_plot(app);
   twin::app::register_tune(app);
   twin::app::register_robustness(app);
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--json") twin::app::set_json_errors(true);
   // A first word that is no command: say so (CLI11 says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> commands;
     for (const CLI::App* sub : app.get_subcommands({})) commands.push_back(sub->get_name());
     if (std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
-      std::fprintf(stderr, "twin: unknown command \"%s\"%s; twin --help lists them\n", argv[1],
-                   suggestion(argv[1], commands).c_str());
+      twin::app::report_error("twin", "unknown command \"" + std::string(argv[1]) + "\"" +
+                                          suggestion(argv[1], commands) + "; twin --help lists them");
       return 2;
     }
   }
@@ -128,7 +130,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return report_parse_error(app, e, argc, argv);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "twin: %s\n", e.what());
+    twin::app::report_error("twin", e.what());
     return 2;
   }
   return twin::app::exit_code();

@@ -25,6 +25,15 @@ int g_exit_code = 0;
 int exit_code() { return g_exit_code; }
 void set_exit_code(int code) { g_exit_code = code; }
 
+namespace {
+bool g_json_errors = false;
+}
+void set_json_errors(bool on) { g_json_errors = on; }
+void report_error(const std::string& command, const std::string& message) {
+  std::fprintf(stderr, "%s: %s\n", command.c_str(), message.c_str());
+  if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;
+}
+
 std::vector<std::string> split_text(const std::string& text, char separator) {
   std::vector<std::string> out;
   std::stringstream in(text);
