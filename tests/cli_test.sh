@@ -99,6 +99,8 @@ refused "drive --limiter" "option of record" drive --listen 127.0.0.1:0 --limite
 refused "a misspelled option" "did you mean --bounds" plan --bouds real
 refused "a misspelled command" "did you mean plan" plna
 refused "no command" "a command is required"
+refused "plan: a motion of length zero" "length zero" plan --joint A1 --start 10 --target 10
+refused "plan: a negative latency names its option" "--latency" plan --latency -3
 # With --json an error still prints one JSON line (stdout), the one-line error on stderr.
 "$twin" record --pose nowhere --out "$dir/j.csv" --json > "$dir/err.json" 2> /dev/null
 check "an error with --json: one JSON line naming the error" python3 -c "

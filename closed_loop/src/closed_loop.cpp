@@ -168,6 +168,14 @@ void validate(const ClosedLoopSpec& spec) {
       throw std::invalid_argument(std::string("--truth: ") + e.what());
     }
   make_planner(spec);
+  std::string why;
+  if (!spec.rsi.IsValid(&why)) {
+    // Its messages name the fields; the user set them as options.
+    for (const auto& [field, option] : {std::pair<const char*, const char*>{"latency_cycles", "--latency"},
+                                        {"monitor_jitter", "--jitter"}})
+      if (why.rfind(field, 0) == 0) why = option + why.substr(std::string(field).size());
+    throw std::invalid_argument(why);
+  }
 }
 
 struct StreamingPlanner::Parts {
@@ -186,6 +194,11 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
     : parts_(std::make_unique<Parts>()) {
   validate(spec);
   sim::validate(robot, spec.motion, &start_, &target_);
+  bool moves = false;
+  for (int axis : spec.motion.joints) moves = moves || start_[axis] != target_[axis];
+  if (!moves)
+    throw std::invalid_argument("--start, --target: a motion of length zero (the target is the start on every moving "
+                                "axis): nothing to plan");
   Parts& p = *parts_;
   p.plan = make_planner(spec);
   const bool ours = spec.planner == "safe-brake";
