@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cmath>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -408,6 +409,10 @@ nlohmann::json draw_plot(const PlotRequest& o) {
     throw std::invalid_argument("--unit: expected deg or mm, got \"" + o.unit + "\"");
   if (o.squared && std::string(kind.script) != "prediction")
     throw std::invalid_argument("--squared: only for the prediction and compare plots");
+  std::string extension = fs::path(o.out).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".png")
+    throw std::invalid_argument("--out: " + o.out + ": the plots are PNG; name the file *.png");
   Picture p = prepare(kind, o.in);
   const char* script = plot_script_text(kind.script);
   if (!script) throw std::logic_error(std::string("no built-in script for ") + kind.script);

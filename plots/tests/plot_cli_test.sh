@@ -145,6 +145,7 @@ drawn "front" "$dir/front.png" 1000 800
 # Bad input.
 refused "unknown kind" "KIND" "$dir/bad.png" "$twin" plot pie --in "$dir/front.csv" --out "$dir/bad.png"
 refused "missing input" "nothing.csv" "$dir/bad.png" "$twin" plot trace --in "$dir/nothing.csv" --out "$dir/bad.png"
+refused "a picture format we do not write" "PNG" "$dir/bad.jpg" "$twin" plot trace --in "$dir/trace.csv" --out "$dir/bad.jpg"
 cut -d, -f1-3 "$dir/trace.csv" > "$dir/short.csv"
 refused "missing column" "no column \"a\"" "$dir/bad.png" "$twin" plot trace --in "$dir/short.csv" --out "$dir/bad.png"
 { head -n 30 "$dir/trace.csv"; echo "0.5,1,2"; } > "$dir/ragged.csv"
