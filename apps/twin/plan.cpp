@@ -165,8 +165,7 @@ void register_plan(CLI::App& app) {
     guarded("plan", [&] {
       finish_motion_options(motion);
       spec->motion = motion->spec;
-      validate(*spec);
-      sim::validate(models::load_default_robot(), spec->motion);
+      validate(*spec, models::load_default_robot());
       ensure_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);
       if (!trace->empty()) write_trace(*trace, r, spec->motion);

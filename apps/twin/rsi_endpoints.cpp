@@ -273,7 +273,7 @@ std::string describe_halt(const SensorClient::Halt& h) {
 nlohmann::json run_drive(DriveOptions* o, const std::function<void(const rsi::Endpoint&)>& listening) {
   finish_motion_options(&o->motion);
   o->spec.motion = o->motion.spec;
-  validate(o->spec);
+  validate(o->spec, models::load_default_robot());
   if (o->quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
   if (!(o->silence_s > 0 && o->silence_s <= 3600)) throw std::invalid_argument("--silence: expected 0 < s <= 3600");
   if (!(o->connect_s > 0 && o->connect_s <= 86400))

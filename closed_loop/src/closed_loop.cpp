@@ -178,6 +178,27 @@ void validate(const ClosedLoopSpec& spec) {
   }
 }
 
+namespace {
+
+// sim::validate's start and target, refused when the target is the start.
+void validate_motion(const models::RobotDescription& robot, const sim::ExperimentSpec& motion, JointVector* start,
+                     JointVector* target) {
+  sim::validate(robot, motion, start, target);
+  bool moves = false;
+  for (int axis : motion.joints) moves = moves || (*start)[axis] != (*target)[axis];
+  if (!moves)
+    throw std::invalid_argument("--start, --target: a motion of length zero (the target is the start on every moving "
+                                "axis): nothing to plan");
+}
+
+}  // namespace
+
+void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot) {
+  validate(spec);
+  JointVector start, target;
+  validate_motion(robot, spec.motion, &start, &target);
+}
+
 struct StreamingPlanner::Parts {
   Profile recorded;
   // The truth's own Limiter: safe-brake's oracle (--bounds oracle), a yardstick
@@ -193,12 +214,7 @@ struct StreamingPlanner::Parts {
 StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec)
     : parts_(std::make_unique<Parts>()) {
   validate(spec);
-  sim::validate(robot, spec.motion, &start_, &target_);
-  bool moves = false;
-  for (int axis : spec.motion.joints) moves = moves || start_[axis] != target_[axis];
-  if (!moves)
-    throw std::invalid_argument("--start, --target: a motion of length zero (the target is the start on every moving "
-                                "axis): nothing to plan");
+  validate_motion(robot, spec.motion, &start_, &target_);
   Parts& p = *parts_;
   p.plan = make_planner(spec);
   const bool ours = spec.planner == "safe-brake";

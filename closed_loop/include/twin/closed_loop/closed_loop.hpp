@@ -76,6 +76,9 @@ models::JointVector wire_correction(const models::JointVector& start, const mode
 // Throws std::invalid_argument naming --planner or --bounds when unknown (cheap:
 // before any model is trained or motion recorded).
 void validate(const ClosedLoopSpec& spec);
+// The same, and the motion: its axes, pose, payload and range (sim::validate),
+// and that it moves at all.
+void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot);
 
 // The planner's side of the loop on its own: builds the bounds source and the
 // planner for spec's motion, then gives one command per cycle (SI, absolute). The
