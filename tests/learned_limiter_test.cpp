@@ -51,6 +51,16 @@ void record_and_train(const fs::path& dir, const std::vector<int>& axes, std::ui
   }
 }
 
+// The thesis's motion of `axis` in `pose`, its start and target.
+void thesis_motion(const models::RobotDescription& robot, int axis, const std::string& pose, double payload,
+                   sim::JointVector* start, sim::JointVector* target) {
+  sim::ExperimentSpec spec;
+  spec.joints = {axis};
+  spec.pose = pose;
+  spec.payload_kg = payload;
+  sim::validate(robot, spec, start, target);
+}
+
 class LearnedLimiter : public twin::testing::MujocoTest {
  protected:
   static void SetUpTestSuite() {
@@ -106,12 +116,8 @@ TEST_F(LearnedLimiter, TheTwinHostsTheLearnedEnvelopeWithinFivePercentOfTheRefer
   for (int axis : {0, 1})
     for (const std::string& pose : sim::pose_names())
       for (double payload : {6.0, 76.0}) {
-        sim::ExperimentSpec spec;
-        spec.joints = {axis};
-        spec.pose = pose;
-        spec.payload_kg = payload;
         sim::JointVector start, target;
-        sim::validate(robot(), spec, &start, &target);
+        thesis_motion(robot(), axis, pose, payload, &start, &target);
         const models::Payload p = models::barbell_payload(payload);
         sim::Twin twin(robot(), p);
         limiter::ReferenceLimiter reference(twin.model(), robot());
@@ -353,12 +359,8 @@ TEST_F(DeratedCell, TheEnvelopeLearnsTheLossAtSpeedAndStaysUnderTheTruth) {
   EXPECT_LE(model.speed_loss(), 1.3 * truth_loss);
   for (const std::string& pose : sim::pose_names())
     for (double payload : {6.0, 76.0}) {  // the test split: no recording has them
-      sim::ExperimentSpec spec;
-      spec.joints = {kA1};
-      spec.pose = pose;
-      spec.payload_kg = payload;
       sim::JointVector start, target;
-      sim::validate(robot(), spec, &start, &target);
+      thesis_motion(robot(), kA1, pose, payload, &start, &target);
       const models::Payload declared = models::barbell_payload(payload);
       sim::Truth truth(sim::parse_truth(*truth_), robot(), declared);
       limiter::LearnedLimiter learned(robot(), declared, limiter::load_envelope_set(models_dir()));
@@ -442,11 +444,8 @@ TEST_F(HeavyRotorCell, TheLearnedLimitsHoldBetweenTheRecordedPoses) {
       const models::Payload declared = models::barbell_payload(payload);
       sim::Truth truth(sim::parse_truth(*truth_), robot(), declared);
       limiter::LearnedLimiter learned(robot(), declared, envelopes);
-      sim::ExperimentSpec spec;
-      spec.joints = {kA1};
-      spec.pose = "transp";
       sim::JointVector start, target;
-      sim::validate(robot(), spec, &start, &target);
+      thesis_motion(robot(), kA1, "transp", payload, &start, &target);
       start[4] = target[4] = models::from_kuka(4, wrist);
       ASSERT_EQ(learned.begin_motion(start, target), limiter::Status::kOk);
       limiter::LimiterInput at;

@@ -354,7 +354,8 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   };
   fit(best_credit());
   m.fit_inertia_offset();
-  fit(best_credit());
+  // Without an offset the fit stands as it is.
+  if (m.inertia_offset_ != 0) fit(best_credit());
   if (!m.calibrated_) {
     m.factor_.fill(1);
     for (auto& steps : m.geometry_steps_) steps.clear();
