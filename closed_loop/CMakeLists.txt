@@ -1,9 +1,11 @@
 # The closed loop, wired once, for `twin plan`, plan-grid, the tests and the RSI
-# endpoints: a planner streaming into the twin over RSI mode (closed_loop.hpp), the
+# endpoints: a planner streaming into the twin over RSI mode (closed_loop.hpp), the fake
+# robot behind the RSI protocol (fake_robot.hpp), the
 # model store it plans from, and the RSI sensor client (sensor_client.hpp).
-add_library(twin_closed_loop src/closed_loop.cpp src/sensor_client.cpp)
+add_library(twin_closed_loop src/closed_loop.cpp src/sensor_client.cpp src/fake_robot.cpp)
 target_include_directories(twin_closed_loop PUBLIC include)
-target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter twin_rsi)
+target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter twin_rsi nlohmann_json::nlohmann_json
+  PRIVATE Threads::Threads)
 
 # Campaigns over the closed loop: the grid recorded under a truth, a planner over
 # a split of motions, the robustness sweep over random cells.

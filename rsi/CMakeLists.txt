@@ -10,6 +10,7 @@ add_library(twin_rsi
   src/config.cpp
   src/message.cpp
   src/robot_lock.cpp
+  src/host.cpp
   src/udp.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/example_config.cpp)
 target_include_directories(twin_rsi PUBLIC include)

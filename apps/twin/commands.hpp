@@ -158,9 +158,6 @@ void add_learning_options(CLI::App* cmd, LearningOptions* options);
 // DIR/<model>/<AXIS>/ (`twin evaluate --predictions`; thesis figures 3-3..3-7).
 void write_predictions(const std::string& dir, const limiter::BoundsPredictor& model, const limiter::Dataset& dataset);
 
-// Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
-nlohmann::json kuka_pose(const models::JointVector& q);
-
 struct ClosedLoopSpec;
 // The learned models a closed loop needs (the envelope for safe-brake, the
 // conservative next-sample model for the thesis planners), kept only while they

@@ -13,7 +13,7 @@
 
 #include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
-#include "rsi_endpoints.hpp"
+#include "twin/closed_loop/fake_robot.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
@@ -53,42 +53,16 @@ class Steps {
 };
 
 // twin serve and twin drive in one process, on loopback, in lock-step.
-std::pair<nlohmann::json, nlohmann::json> run_over_rsi(const ClosedLoopSpec& spec, const MotionOptions& motion,
-                                                       const std::string& log) {
+std::pair<nlohmann::json, nlohmann::json> run_over_rsi(const ClosedLoopSpec& spec, const std::string& log) {
   DriveOptions drive;
   drive.listen = "127.0.0.1:0";
-  drive.motion = motion;
   drive.spec = spec;
-  std::promise<rsi::Endpoint> listening;
-  nlohmann::json client;
-  std::exception_ptr client_error;
-  std::thread sensor([&] {
-    bool bound = false;
-    try {
-      client = run_drive(&drive, [&](const rsi::Endpoint& at) {
-        bound = true;
-        listening.set_value(at);
-      });
-    } catch (...) {
-      client_error = std::current_exception();
-      if (!bound) listening.set_exception(client_error);
-    }
-  });
-  nlohmann::json robot;
-  try {
-    ServeOptions serve;
-    serve.sensor = listening.get_future().get().str();
-    serve.motion = motion;
-    serve.lockstep = true;
-    serve.log = log;
-    robot = run_serve(serve);
-  } catch (...) {
-    sensor.join();
-    throw;
-  }
-  sensor.join();
-  if (client_error) std::rethrow_exception(client_error);
-  return {robot, client};
+  ServeOptions serve;
+  serve.motion = spec.motion;
+  serve.lockstep = true;
+  serve.log = log;
+  const auto [robot, client] = run_serve_and_drive(serve, drive);
+  return {to_json(robot), to_json(client)};
 }
 
 std::string html_escape(const std::string& s) {
@@ -184,7 +158,7 @@ nlohmann::json demo(const DemoOptions& o) {
     return ensure_models(spec, true), 0;
   });
   const auto [robot_summary, rsi_summary] = steps.run("closed loop over RSI: twin serve + twin drive, lock-step",
-                                                      [&] { return run_over_rsi(spec, motion, (dir / "rsi" / "robot.log").string()); });
+                                                      [&] { return run_over_rsi(spec, (dir / "rsi" / "robot.log").string()); });
   nlohmann::json playbacks = {{"runs", o.playbacks}, {"stopped", 0}, {"stop_times_s", nlohmann::json::array()}};
   const ClosedLoopResult run = steps.run("the same in process, traced; playbacks at the limits", [&] {
     const ClosedLoopResult r = run_closed_loop(robot, spec);

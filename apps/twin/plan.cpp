@@ -35,12 +35,6 @@ nlohmann::json closed_loop_json(const ClosedLoopResult& r) {
           {"final_position", kuka_pose(r.final_position)}};
 }
 
-nlohmann::json kuka_pose(const models::JointVector& q) {
-  nlohmann::json j;
-  for (int i = 0; i < models::kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
-  return j;
-}
-
 // `with_q2`: plan-grid takes a list of Q2 values instead.
 void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 = true) {
   cmd->add_option("--planner", spec->planner, "safe-brake (ours), thesis-one-step or thesis-horizon")

@@ -136,6 +136,12 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
 
 }  // namespace
 
+nlohmann::json kuka_pose(const JointVector& q) {
+  nlohmann::json j;
+  for (int i = 0; i < kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
+  return j;
+}
+
 Percentiles percentiles(std::vector<double> x) {
   if (x.empty()) return {};
   std::sort(x.begin(), x.end());

@@ -1,6 +1,14 @@
 #include "twin/closed_loop/sensor_client.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+#include "twin/rsi/host.hpp"
 
 namespace twin::app {
 
@@ -75,6 +83,292 @@ size_t SensorClient::answer(const rsi::RobotMessage& rob, char* out, size_t capa
     stop_sent_ = true;
   }
   return layout_.write_sensor(sen, out, capacity);
+}
+
+}  // namespace twin::app
+
+// ---- twin drive: the client on its socket ----
+
+namespace twin::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+// A <Rob> sender that keeps standing in another pose: a robot, not noise.
+constexpr int kRefusedInARow = 25;
+
+rsi::RobotLock::Options lock_options(const std::string& robot) {
+  rsi::RobotLock::Options options;
+  if (!robot.empty())
+    options.allowed = rsi::Endpoint::parse(robot.find(':') == std::string::npos ? robot + ":0" : robot, "--robot");
+  return options;
+}
+
+// The moving axes as the robot reports them at RSI start, when they are not where
+// --start says (further than the final-error target): the motion then starts from
+// there, as a client restarted mid-motion must, or one on a cell that stands
+// elsewhere. The other axes must be in the motion's pose; throws naming the axis.
+std::optional<std::vector<double>> adopted_start(const ClosedLoopSpec& spec, const JointVector& start,
+                                                 const JointVector& reported) {
+  constexpr double kTolerance = 1e-3;  // deg or mm
+  bool moved = false;
+  for (int i = 0; i < kAxes; ++i) {
+    const double off = models::to_kuka(i, reported[i]) - models::to_kuka(i, start[i]);
+    const bool moving = std::find(spec.motion.joints.begin(), spec.motion.joints.end(), i) != spec.motion.joints.end();
+    if (!moving && std::abs(off) > kTolerance) {
+      char why[200];
+      std::snprintf(why, sizeof why, "the robot reports %s = %.4f at RSI start, the pose %s has %.4f: start RSI in the motion's pose",
+                    models::axis_name(i), models::to_kuka(i, reported[i]), spec.motion.pose.c_str(),
+                    models::to_kuka(i, start[i]));
+      throw std::runtime_error(why);
+    }
+    moved = moved || std::abs(off) > kTolerance;
+  }
+  if (!moved) return std::nullopt;
+  std::vector<double> start_kuka;
+  for (int axis : spec.motion.joints) start_kuka.push_back(models::to_kuka(axis, reported[axis]));
+  return start_kuka;
+}
+
+std::string describe_halt(const SensorClient::Halt& h) {
+  char text[300];
+  std::snprintf(text, sizeof text,
+                "the robot stopped following the commands: it reports %s = %.4f, the commands swept %.4f..%.4f "
+                "(widened by the following tolerance)",
+                models::axis_name(h.axis), h.reported, h.low, h.high);
+  return text;
+}
+
+// One drive run: the socket, the lock on the robot, the plan and its client.
+class DriveSession {
+ public:
+  DriveSession(DriveOptions* o, const std::function<void(const rsi::Endpoint&)>& listening)
+      : o_(*o),
+        robot_(models::load_default_robot()),
+        lock_(lock_options(o->robot)),
+        config_(rsi::read_config_or_example(o->config)),
+        listen_at_(rsi::Endpoint::parse(o->listen, "--listen")),
+        log_(o->log) {
+    // `twin plan` holds the target for the settle plus the controller's latency.
+    o_.client.settle_cycles = o->settle_cycles + 8;
+    build_client();
+    // Bound once ready to answer: nothing (a flood, a robot early) queues up
+    // while the models load and the plan is built.
+    socket_ = std::make_unique<rsi::UdpSocket>(listen_at_);
+    if (listening) listening(socket_->local());
+    measured_ = plan_->start();
+    // Room for about an hour of cycles: the answer path does not allocate.
+    compute_us_.reserve(1 << 20);
+    arrival_us_.reserve(1 << 20);
+  }
+
+  void run() {
+    rsi::enter_realtime(o_.rt_priority);
+    t0_ = Clock::now();
+    // Only the robot's own <Rob>s move this deadline: junk and forgers never keep
+    // a client waiting for a robot that is gone.
+    deadline_ = t0_ + seconds(o_.connect_s);
+    while (!client_->stop_sent() && !log_.failed()) {
+      if (o_.quit_after > 0 && cycles_ >= o_.quit_after) {
+        ended_by_ = "quit after " + std::to_string(cycles_) + " cycles (--quit-after)";
+        break;
+      }
+      const long wait = static_cast<long>(micros(Clock::now(), deadline_));
+      if (wait <= 0) {
+        ended_by_ = lock_.locked() ? "the robot went silent" : "no robot";
+        break;
+      }
+      rsi::Endpoint from;
+      // 0 is a timeout or an empty datagram: either way the deadline decides.
+      const long got = socket_->receive(in_, rsi::kMaxDatagram, &from, wait);
+      rsi::RobotMessage rob;
+      if (!robot_message(got, from, &rob)) continue;
+      auto arrival = Clock::now();
+      if (!lock_.locked()) {
+        if (!lock_on(got, from, &rob, &arrival)) continue;
+      } else {
+        log_robot(got);
+      }
+      answer(rob, arrival);
+    }
+    log_.close();
+  }
+
+  DriveSummary summary() const;
+
+ private:
+  void build_client() {
+    plan_ = std::make_unique<StreamingPlanner>(robot_, o_.spec);
+    client_ = std::make_unique<SensorClient>(config_, plan_.get(), o_.client);
+  }
+  // The robot's <Rob> of this cycle, when `from` sent it: a parsed message, from
+  // the robot's address and port, with an IPOC past the last one.
+  bool robot_message(long got, const rsi::Endpoint& from, rsi::RobotMessage* rob) {
+    if (got <= 0 || lock_.sender(from) != rsi::RobotLock::Verdict::kRobot) return false;
+    if (got > static_cast<long>(rsi::kMaxDatagram) ||
+        rsi::parse_robot_message(std::string_view(in_, got), rob) != rsi::ParseStatus::kOk) {
+      ++lock_.counts().unparsed;  // older RSI's empty first packet, or unanswerable: late
+      return false;
+    }
+    return !lock_.locked() || lock_.ipoc(rob->ipoc) == rsi::RobotLock::Verdict::kRobot;
+  }
+  void log_robot(long got) { log_.add(micros(t0_, Clock::now()) * 1e-6, "<rob", in_, got); }
+  // Set-up, once, off the cycle path: the first <Rob> in the motion's pose is the
+  // robot's; plan from where it stands. False for a sender in another pose.
+  bool lock_on(long got, const rsi::Endpoint& from, rsi::RobotMessage* rob, Clock::time_point* arrival);
+  void answer(const rsi::RobotMessage& rob, Clock::time_point arrival) {
+    deadline_ = arrival + seconds(o_.silence_s);
+    if (cycles_ > 0) arrival_us_.push_back(micros(last_arrival_, arrival));
+    last_arrival_ = arrival;
+    robot_late_ = static_cast<int>(rob.delay);
+    measured_ = reported_pose(rob, measured_);
+    const size_t n = client_->answer(rob, out_, sizeof out_);
+    socket_->send_to(lock_.robot(), out_, n);
+    compute_us_.push_back(micros(arrival, Clock::now()));
+    log_.add(micros(t0_, Clock::now()) * 1e-6, "sen>", out_, n);
+    ++cycles_;
+  }
+
+  DriveOptions& o_;
+  const models::RobotDescription robot_;
+  rsi::RobotLock lock_;
+  const rsi::RsiConfig config_;
+  const rsi::Endpoint listen_at_;
+  rsi::MessageLog log_;
+  std::unique_ptr<StreamingPlanner> plan_;
+  std::unique_ptr<SensorClient> client_;
+  std::unique_ptr<rsi::UdpSocket> socket_;
+  char in_[rsi::kMaxDatagram + 1], out_[rsi::kMaxDatagram];
+  JointVector measured_{};
+  int cycles_ = 0, robot_late_ = 0;
+  std::vector<double> compute_us_, arrival_us_;
+  Clock::time_point t0_{}, deadline_{}, last_arrival_{};
+  std::string ended_by_, restart_note_, refused_pose_;
+};
+
+bool DriveSession::lock_on(long got, const rsi::Endpoint& from, rsi::RobotMessage* rob, Clock::time_point* arrival) {
+  std::optional<std::vector<double>> start_kuka;
+  try {
+    start_kuka = adopted_start(o_.spec, plan_->start(), reported_pose(*rob, plan_->start()));
+  } catch (const std::runtime_error& e) {
+    refused_pose_ = e.what();
+    if (lock_.refuse(from, rob->ipoc) >= kRefusedInARow) throw;
+    return false;
+  }
+  lock_.lock(from, rob->ipoc);
+  log_robot(got);
+  if (!start_kuka) return true;
+  o_.spec.motion.start_kuka = *start_kuka;
+  client_.reset();
+  build_client();
+  restart_note_ = "planned from the robot's pose at RSI start, not --start";
+  std::fprintf(stderr, "drive: %s\n", restart_note_.c_str());
+  // The robot's <Rob>s that came in meanwhile are past; answer its newest one.
+  rsi::Endpoint sender;
+  rsi::RobotMessage newer;
+  for (long more; (more = socket_->receive(in_, rsi::kMaxDatagram, &sender, 0)) > 0;)
+    if (robot_message(more, sender, &newer)) {
+      log_robot(more);
+      *rob = newer;
+      *arrival = Clock::now();
+    }
+  return true;
+}
+
+DriveSummary DriveSession::summary() const {
+  if (!lock_.locked()) {
+    // Nothing was answered: a robot in another pose, or none at all.
+    if (!refused_pose_.empty()) throw std::runtime_error(refused_pose_);
+    char why[160];
+    std::snprintf(why, sizeof why, "no robot sent a <Rob> in the motion's pose within %g s (--connect-timeout)",
+                  o_.connect_s);
+    throw std::runtime_error(why);
+  }
+  DriveSummary s;
+  const bool halted = client_->halt().halted;
+  s.ended_by = ended_by_;
+  if (client_->stop_sent()) s.ended_by = halted ? "the robot stopped following" : "motion done";
+  for (int axis : o_.spec.motion.joints)
+    s.final_error = std::max(s.final_error, std::abs(models::to_kuka(axis, measured_[axis]) -
+                                                     models::to_kuka(axis, plan_->target()[axis])));
+  std::vector<double> jitter;
+  for (double a : arrival_us_) jitter.push_back(std::abs(a - 4000));
+  s.cycle_us = percentiles(compute_us_);
+  s.jitter_us = percentiles(jitter);
+  s.reached = client_->stop_sent() && !halted && plan_->finished_at() > 0 && s.final_error < 1e-3;
+  // The client sees no controlled stop itself: a robot that goes silent before the
+  // motion is done, or stops following it, has stopped (a Limiter violation or
+  // an RSI timeout on its side).
+  if (halted) s.stop_reasons.push_back(describe_halt(client_->halt()));
+  if (!client_->stop_sent() && s.ended_by == "the robot went silent")
+    s.stop_reasons.push_back("the robot stopped sending before the motion was done");
+  s.planner_result = planner::to_string(plan_->result());
+  s.time_ratio = plan_->finished_at() > 0 ? plan_->finished_at() * kRsiCycleS / plan_->ptp_time() : 0;
+  s.final_position = measured_;
+  s.start = plan_->start();
+  s.restart = restart_note_;
+  s.robot = lock_.robot().str();
+  s.cycles = cycles_;
+  s.late_packets = robot_late_;
+  s.ignored = lock_.counts();
+  return s;
+}
+
+}  // namespace
+
+void DriveOptions::check(const models::RobotDescription& robot) const {
+  validate(spec, robot);
+  if (quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
+  if (!(silence_s > 0 && silence_s <= 3600)) throw std::invalid_argument("--silence: expected 0 < s <= 3600");
+  if (!(connect_s > 0 && connect_s <= 86400)) throw std::invalid_argument("--connect-timeout: expected 0 < s <= 86400");
+  lock_options(this->robot);
+  rsi::Endpoint::parse(listen, "--listen");
+  rsi::read_config_or_example(config);
+}
+
+DriveSummary run_drive(DriveOptions options, const std::function<void(const rsi::Endpoint&)>& listening) {
+  options.check(models::load_default_robot());
+  DriveSession session(&options, listening);
+  session.run();
+  return session.summary();
+}
+
+nlohmann::json to_json(const DriveSummary& s) {
+  const rsi::RobotLock::Counts& ignored = s.ignored;
+  return {{"reached", s.reached},
+          {"stops", s.stop_reasons.size()},
+          {"stop_reasons", s.stop_reasons},
+          {"planner_result", s.planner_result},
+          {"time_ratio", s.time_ratio},
+          {"final_error", s.final_error},
+          {"final_position", kuka_pose(s.final_position)},
+          {"start", kuka_pose(s.start)},
+          {"restart", s.restart},
+          {"robot", s.robot},
+          {"cycles", s.cycles},
+          {"late_packets", s.late_packets},
+          {"ignored_datagrams", ignored.ignored()},
+          {"ignored",
+           {{"other_sender", ignored.other_sender},
+            {"stale_ipoc", ignored.stale_ipoc},
+            {"not_allowed", ignored.not_allowed},
+            {"unparsed", ignored.unparsed},
+            {"not_in_pose", ignored.not_in_pose}}},
+          {"cycle_us_p50", s.cycle_us.p50},
+          {"cycle_us_p99", s.cycle_us.p99},
+          {"cycle_us_max", s.cycle_us.max},
+          {"cycle_jitter_us_p50", s.jitter_us.p50},
+          {"cycle_jitter_us_p99", s.jitter_us.p99},
+          {"cycle_jitter_us_max", s.jitter_us.max},
+          {"ended_by", s.ended_by}};
 }
 
 }  // namespace twin::app

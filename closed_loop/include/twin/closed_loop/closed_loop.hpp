@@ -8,11 +8,19 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "twin/planner/planner.hpp"
 #include "twin/sim/experiment.hpp"
 #include "twin/sim/rsi_mode.hpp"
 
 namespace twin::app {
+
+// s, the IPO cycle RSI runs at: one <Rob> and one correction per cycle.
+inline constexpr double kRsiCycleS = 0.004;
+
+// Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
+nlohmann::json kuka_pose(const models::JointVector& q);
 
 struct ClosedLoopSpec {
   sim::ExperimentSpec motion;            // joints, pose, payload, start, target, seed

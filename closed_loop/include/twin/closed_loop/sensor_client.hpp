@@ -3,12 +3,19 @@
 // allocates or throws once constructed: it runs inside the robot's 4 ms cycle.
 #pragma once
 
+#include <functional>
+#include <string>
 #include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "twin/closed_loop/closed_loop.hpp"
 #include "twin/planner/following_monitor.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"
+#include "twin/rsi/robot_lock.hpp"
+#include "twin/rsi/udp.hpp"
 
 namespace twin::app {
 
@@ -60,5 +67,42 @@ class SensorClient {
   models::JointVector last_command_kuka_{};
   Halt halt_;
 };
+
+// `twin drive`: the sensor client a user deploys, on its socket.
+struct DriveOptions {
+  std::string config, listen, log;  // config empty: the built-in example
+  // The robot's address, "ADDR" or "ADDR:PORT"; empty: the first sender whose
+  // <Rob> stands in the motion's pose becomes the robot (see rsi::RobotLock).
+  std::string robot;
+  ClosedLoopSpec spec;
+  SensorClient::Options client;  // its settle_cycles follows from settle_cycles
+  int settle_cycles = 50;        // cycles the target is held before Stop, as `twin plan --settle`
+  double silence_s = 5;     // once locked: no <Rob> of the robot's for this long is a stop
+  double connect_s = 60;    // before: no robot in the motion's pose for this long ends the run
+  int quit_after = 0;       // > 0: stop answering after this many cycles, without Stop (a crash)
+  int rt_priority = 0;
+  // Throws std::invalid_argument naming the first bad option (the motion's included).
+  void check(const models::RobotDescription& robot) const;
+};
+
+struct DriveSummary {
+  bool reached = false;
+  std::vector<std::string> stop_reasons;
+  std::string planner_result, ended_by, restart, robot;
+  double time_ratio = 0, final_error = 0;  // final_error: deg or mm, the robot's own last report
+  models::JointVector final_position{}, start{};  // SI
+  int cycles = 0, late_packets = 0;  // late packets: the robot's own count (Delay)
+  rsi::RobotLock::Counts ignored;
+  Percentiles cycle_us, jitter_us;
+};
+// The keys of `twin plan --json` plus the RSI statistics and the datagrams ignored.
+nlohmann::json to_json(const DriveSummary& summary);
+
+// Answers the robot until the motion is done, it goes silent or it stops
+// following. Only the robot's own <Rob>s step the plan, reset the silence timer
+// and give the final state. The models the spec needs must be in place.
+// `listening` is called with the bound address once the socket is open (port 0
+// picks a free one). Throws naming the option, or the robot's wrong pose.
+DriveSummary run_drive(DriveOptions options, const std::function<void(const rsi::Endpoint&)>& listening = {});
 
 }  // namespace twin::app

@@ -1,0 +1,108 @@
+// The fake robot: the twin's emulated KR C4 behind the RSI protocol, as `twin
+// serve` and the demo run it. FakeRobot holds the controller's side of the RSI
+// rules (what a <Rob> reports, which <Sen> answers a cycle, AXISCORR's clamp,
+// AXISCORRMON, HOLDON and the RSI timeout); run_serve adds the socket and the clock.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "twin/closed_loop/closed_loop.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
+#include "twin/rsi/config.hpp"
+#include "twin/rsi/message.hpp"
+#include "twin/sim/experiment.hpp"
+#include "twin/sim/rsi_mode.hpp"
+
+namespace twin::app {
+
+class FakeRobot {
+ public:
+  struct Options {
+    bool relative = false;            // RSI_ON #RELATIVE: corrections add up
+    int timeout = 100;                // late packets in a row before the RSI timeout (ETHERNET object)
+    double corr_limit_deg = 400;      // AXISCORR: the correction clamped to +-this (E1: x1000 mm)
+    double max_correction_deg = 400;  // AXISCORRMON: beyond this RSI stops
+    bool IsValid(std::string* why) const;
+  };
+  enum class Ended { kNo = 0, kClientStop, kAxisCorrMon, kTimeout, kControlledStop };
+
+  // `controller` must outlive this and be started at `start` (SI).
+  FakeRobot(const rsi::RsiConfig& config, sim::RsiController* controller, const models::JointVector& start,
+            const Options& options);
+
+  // This cycle's <Rob>: the measured pose, the setpoint, the flange, Delay (late
+  // packets so far) and the IPOC. Returns the length, 0 if `capacity` is too small.
+  size_t write_robot(char* out, size_t capacity);
+  // A datagram from the sensor's address during this cycle. True once it is this
+  // cycle's answer (it parses and echoes this cycle's IPOC); anything else is
+  // as good as nothing: the cycle is late unless a valid answer follows.
+  bool offer(const char* data, size_t length);
+  // Closes the cycle: the answer's correction, or HOLDON's last one if none came,
+  // goes to the controller. Returns why RSI ended, kNo while it runs on. A
+  // controlled stop runs the braking to rest (up to `max_cycles` in all).
+  Ended end_cycle(int max_cycles);
+
+  int cycles() const { return cycles_; }
+  int late_packets() const { return late_; }
+  int late_in_a_row() const { return late_in_a_row_; }
+  const std::vector<std::string>& stop_reasons() const { return stops_; }
+  const sim::RsiController& controller() const { return *controller_; }
+
+ private:
+  bool apply_answer();
+
+  rsi::RsiConfig config_;
+  rsi::Layout layout_;
+  sim::RsiController* controller_;
+  models::JointVector start_;
+  Options options_;
+  std::uint64_t ipoc_ = 1000;
+  models::JointVector correction_{}, total_kuka_{};
+  rsi::SensorMessage answer_;
+  bool answered_ = false;
+  int late_ = 0, late_in_a_row_ = 0, cycles_ = 0;
+  std::vector<std::string> stops_;
+};
+const char* to_string(FakeRobot::Ended ended);
+
+struct ServeOptions {
+  std::string config, sensor, bind = "127.0.0.1:0", log;  // config empty: the built-in example
+  sim::ExperimentSpec motion;       // its limiter is the truth the twin plays
+  bool lockstep = false;            // wait for each reply instead of the 4 ms wall clock
+  // In lock-step, the wait for one reply: a client silent this long counts as
+  // late (the 4 ms deadline of the wall clock, stretched for a loaded machine).
+  double lockstep_wait_s = 5;
+  FakeRobot::Options robot;
+  int max_cycles = 100000;
+  double jitter = 0.005;            // relative jitter of the limit monitor
+  int rt_priority = 0;
+};
+
+struct ServeSummary {
+  int cycles = 0, late_packets = 0;
+  // The robot's own clock: cycles that began over 1 ms after their tick (this
+  // process was not scheduled), which a real controller never has.
+  int robot_overruns = 0;
+  double robot_worst_overrun_us = 0;
+  int ignored_datagrams = 0;  // from addresses other than the sensor's
+  std::vector<std::string> stop_reasons;
+  std::string ended_by = "max cycles";
+  models::JointVector final_position{};  // SI
+  std::string sensor;
+  bool lockstep = false;
+};
+nlohmann::json to_json(const ServeSummary& summary);
+
+// Runs the robot until the client's Stop, a stop or max_cycles. Throws for bad
+// options, with the option named, and when the log cannot be written.
+ServeSummary run_serve(const ServeOptions& options);
+
+// The robot and the client in one process, on loopback, the client first (it
+// binds a free port the robot then sends to). Either side's error is rethrown.
+std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, const DriveOptions& drive);
+
+}  // namespace twin::app

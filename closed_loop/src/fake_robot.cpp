@@ -1,0 +1,263 @@
+#include "twin/closed_loop/fake_robot.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <future>
+#include <thread>
+#include <stdexcept>
+
+#include "twin/rsi/host.hpp"
+#include "twin/rsi/udp.hpp"
+#include "twin/sim/truth.hpp"
+
+namespace twin::app {
+
+using models::JointVector;
+using models::kAxes;
+
+bool FakeRobot::Options::IsValid(std::string* why) const {
+  if (timeout < 1) return *why = "--timeout: expected >= 1 late packets", false;
+  if (!(corr_limit_deg > 0)) return *why = "--corr-limit: expected > 0", false;
+  if (!(max_correction_deg > 0)) return *why = "--max-correction: expected > 0", false;
+  return true;
+}
+
+FakeRobot::FakeRobot(const rsi::RsiConfig& config, sim::RsiController* controller, const JointVector& start,
+                     const Options& options)
+    : config_(config), layout_(config_), controller_(controller), start_(start), options_(options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+}
+
+size_t FakeRobot::write_robot(char* out, size_t capacity) {
+  rsi::RobotMessage rob;
+  const JointVector q = controller_->measured_position();
+  const sim::CycleSetpoint& sp = controller_->last_setpoint();
+  for (int i = 0; i < 6; ++i) {
+    rob.aipos.v[i] = models::to_kuka(i, q[i]);
+    rob.aspos.v[i] = models::to_kuka(i, sp.at(i, sp.pieces * sp.piece_duration).q);
+  }
+  rob.eipos.v[0] = models::to_kuka(models::kE1, q[models::kE1]);
+  const Eigen::Isometry3d flange = models::flange_pose_dh(q);
+  const Eigen::Vector3d zyx = flange.rotation().eulerAngles(2, 1, 0) * 180 / M_PI;
+  for (int k = 0; k < 3; ++k) {
+    rob.rist.v[k] = flange.translation()[k] * 1000;
+    rob.rist.v[3 + k] = zyx[k];  // KUKA's A, B, C: rotations about Z, Y, X
+  }
+  rob.rsol = rob.rist;
+  rob.delay = late_;
+  rob.ipoc = ipoc_;
+  answered_ = false;
+  return layout_.write_robot(rob, out, capacity);
+}
+
+bool FakeRobot::offer(const char* data, size_t length) {
+  if (answered_) return true;
+  rsi::SensorMessage sen;
+  if (rsi::parse_sensor_message(std::string_view(data, length), config_.sentype, &sen) != rsi::ParseStatus::kOk)
+    return false;
+  if (sen.ipoc != ipoc_) return false;  // a stale or wrong IPOC is a late packet
+  answer_ = sen;
+  answered_ = true;
+  return true;
+}
+
+// The correction so far, KUKA units from the pose at RSI start: #ABSOLUTE sends
+// it, #RELATIVE adds to it. AXISCORR clamps the sum, AXISCORRMON watches it.
+// False when AXISCORRMON ends RSI.
+bool FakeRobot::apply_answer() {
+  bool within = true;
+  for (int i = 0; i < kAxes; ++i) {
+    const double value = i < 6 ? answer_.ak.v[i] : answer_.ek.v[0];
+    const double unit = i < 6 ? 1 : 1000;  // the limits are deg; E1's are mm, x1000
+    total_kuka_[i] = std::clamp(options_.relative ? total_kuka_[i] + value : value, -options_.corr_limit_deg * unit,
+                                options_.corr_limit_deg * unit);
+    if (std::abs(total_kuka_[i]) > options_.max_correction_deg * unit) {
+      stops_.push_back(std::string("AXISCORRMON: ") + models::axis_name(i) + " correction " +
+                       std::to_string(total_kuka_[i]) + " beyond its maximum");
+      within = false;
+    }
+    correction_[i] = models::from_kuka(i, models::to_kuka(i, start_[i]) + total_kuka_[i]) - start_[i];
+  }
+  return within;
+}
+
+FakeRobot::Ended FakeRobot::end_cycle(int max_cycles) {
+  if (answered_) {
+    late_in_a_row_ = 0;
+    if (answer_.stop) return Ended::kClientStop;
+    if (!apply_answer()) return Ended::kAxisCorrMon;
+  } else {
+    ++late_;
+    if (++late_in_a_row_ >= options_.timeout) {
+      stops_.push_back("RSI timeout: " + std::to_string(late_in_a_row_) + " late packets in a row");
+      return Ended::kTimeout;
+    }
+    // HOLDON: the last correction stays.
+  }
+  controller_->cycle(correction_);
+  ++cycles_;
+  ipoc_ += 4;
+  if (!controller_->stopped()) return Ended::kNo;
+  while (controller_->state() != sim::RsiState::kStopped && cycles_ < max_cycles) {
+    controller_->cycle(correction_);
+    ++cycles_;
+  }
+  std::string reason = controller_->stop().describe();
+  // Why a commanded motion halts at speed: the sensor stopped answering.
+  if (late_in_a_row_ > 0)
+    reason += " (HOLDON held the last correction through " + std::to_string(late_in_a_row_) + " late packets)";
+  stops_.push_back(reason);
+  return Ended::kControlledStop;
+}
+
+const char* to_string(FakeRobot::Ended ended) {
+  switch (ended) {
+    case FakeRobot::Ended::kNo: return "max cycles";
+    case FakeRobot::Ended::kClientStop: return "client stop";
+    case FakeRobot::Ended::kAxisCorrMon: return "AXISCORRMON";
+    case FakeRobot::Ended::kTimeout: return "timeout";
+    case FakeRobot::Ended::kControlledStop: return "controlled stop";
+  }
+  return "?";
+}
+
+nlohmann::json to_json(const ServeSummary& s) {
+  return {{"cycles", s.cycles},
+          {"late_packets", s.late_packets},
+          {"robot_overruns", s.robot_overruns},
+          {"robot_worst_overrun_us", s.robot_worst_overrun_us},
+          {"ignored_datagrams", s.ignored_datagrams},
+          {"stops", s.stop_reasons.size()},
+          {"stop_reasons", s.stop_reasons},
+          {"ended_by", s.ended_by},
+          {"final_position", kuka_pose(s.final_position)},
+          {"sensor", s.sensor},
+          {"lockstep", s.lockstep}};
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+// The robot's 4 ms tick on the wall clock: sleeps to the next one and counts the
+// ticks this process began over 1 ms late.
+class CycleClock {
+ public:
+  CycleClock() { clock_gettime(CLOCK_MONOTONIC, &tick_); }
+  void wait_next(ServeSummary* s) {
+    tick_.tv_nsec += 4000000;
+    if (tick_.tv_nsec >= 1000000000) tick_.tv_nsec -= 1000000000, ++tick_.tv_sec;
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &tick_, nullptr);
+    timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const double behind_us = (now.tv_sec - tick_.tv_sec) * 1e6 + (now.tv_nsec - tick_.tv_nsec) * 1e-3;
+    if (behind_us > 1000) ++s->robot_overruns;
+    s->robot_worst_overrun_us = std::max(s->robot_worst_overrun_us, behind_us);
+  }
+
+ private:
+  timespec tick_;
+};
+
+}  // namespace
+
+ServeSummary run_serve(const ServeOptions& o) {
+  std::string why;
+  if (!o.robot.IsValid(&why)) throw std::invalid_argument(why);
+  const rsi::RsiConfig config = rsi::read_config_or_example(o.config);
+  const rsi::Endpoint sensor = rsi::Endpoint::parse(o.sensor, "--sensor");
+  rsi::UdpSocket socket(rsi::Endpoint::parse(o.bind, "--bind"));
+  if (!(o.lockstep_wait_s > 0)) throw std::invalid_argument("lock-step wait: expected > 0 s");
+  const models::RobotDescription robot = models::load_default_robot();
+  JointVector start, target;
+  sim::validate(robot, o.motion, &start, &target);
+  const models::Payload payload = models::barbell_payload(o.motion.payload_kg, o.motion.disc_offset_m);
+  sim::Truth truth(sim::parse_truth(o.motion.limiter, "--limiter"), robot, payload);
+  sim::RsiModeOptions rsi_options;
+  rsi_options.seed = o.motion.seed;
+  rsi_options.monitor_jitter = o.jitter;
+  truth.apply(&rsi_options);  // a cell's jitter and latency
+  sim::RsiController controller(truth.twin(), truth.limiter(), rsi_options);
+  controller.start(start);
+  FakeRobot fake(config, &controller, start, o.robot);
+  rsi::MessageLog log(o.log);
+  rsi::enter_realtime(o.rt_priority);
+
+  ServeSummary s;
+  char out[rsi::kMaxDatagram], in[rsi::kMaxDatagram + 1];
+  CycleClock clock;
+  const auto t0 = Clock::now();
+  const auto wait = o.lockstep ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.lockstep_wait_s))
+                               : std::chrono::duration_cast<Clock::duration>(std::chrono::microseconds(3800));
+  FakeRobot::Ended ended = FakeRobot::Ended::kNo;
+  while (fake.cycles() < o.max_cycles && !log.failed()) {
+    const size_t n = fake.write_robot(out, sizeof out);
+    socket.send_to(sensor, out, n);
+    log.add(micros(t0, Clock::now()) * 1e-6, "rob>", out, n);
+    // The reply of this cycle: from the sensor, with this IPOC, before the deadline.
+    const auto deadline = Clock::now() + wait;
+    for (bool answered = false; !answered;) {
+      const long left = static_cast<long>(micros(Clock::now(), deadline));
+      if (left <= 0) break;
+      rsi::Endpoint from;
+      const long got = socket.receive(in, rsi::kMaxDatagram, &from, left);
+      if (got <= 0) break;
+      if (!(from == sensor)) {
+        ++s.ignored_datagrams;  // a third address never moves the robot
+        continue;
+      }
+      log.add(micros(t0, Clock::now()) * 1e-6, "<sen", in, std::min<size_t>(got, rsi::kMaxDatagram));
+      answered = got <= static_cast<long>(rsi::kMaxDatagram) && fake.offer(in, got);
+    }
+    if ((ended = fake.end_cycle(o.max_cycles)) != FakeRobot::Ended::kNo) break;
+    if (!o.lockstep) clock.wait_next(&s);
+  }
+  log.close();
+  s.cycles = fake.cycles();
+  s.late_packets = fake.late_packets();
+  s.stop_reasons = fake.stop_reasons();
+  s.ended_by = to_string(ended);
+  s.final_position = controller.measured_position();
+  s.sensor = sensor.str();
+  s.lockstep = o.lockstep;
+  return s;
+}
+
+std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, const DriveOptions& drive) {
+  std::promise<rsi::Endpoint> listening;
+  DriveSummary client;
+  std::exception_ptr client_error;
+  std::thread sensor([&] {
+    bool bound = false;
+    try {
+      client = run_drive(drive, [&](const rsi::Endpoint& at) {
+        bound = true;
+        listening.set_value(at);
+      });
+    } catch (...) {
+      client_error = std::current_exception();
+      if (!bound) listening.set_exception(client_error);
+    }
+  });
+  ServeSummary robot;
+  try {
+    serve.sensor = listening.get_future().get().str();
+    robot = run_serve(serve);
+  } catch (...) {
+    sensor.join();
+    throw;
+  }
+  sensor.join();
+  if (client_error) std::rethrow_exception(client_error);
+  return {robot, client};
+}
+
+}  // namespace twin::app
