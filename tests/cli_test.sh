@@ -17,6 +17,17 @@ for key in file samples dt_s duration_s axis max_abs_v max_abs_a max_abs_j; do
   check "record --json has $key" grep -q "\"$key\"" "$dir/a.json"
 done
 check "record --json is one line" test "$(wc -l < "$dir/a.json")" -eq 1
+# A synchronized motion: the summary covers every moving axis.
+"$twin" record --joint A1,A2 --start 0,-90 --target 40,-70 --out "$dir/sync.csv" --json > "$dir/sync.json"
+check "record of a synchronized motion: peaks of every moving axis" python3 -c "
+import json; s = json.load(open('$dir/sync.json')); assert [a['axis'] for a in s['axes']] == ['A1', 'A2'], s
+assert all(a['max_abs_v'] > 0 and a['max_abs_a'] > 0 for a in s['axes']), s"
+"$twin" record --joint A1,A2 --start 0,-90 --target 40,-70 --out "$dir/sync2.csv" > "$dir/sync.txt"
+check "record of a synchronized motion: a line per moving axis" bash -c "grep -q '^  A1 max' '$dir/sync.txt' && grep -q '^  A2 max' '$dir/sync.txt'"
+# A file the user named is never overwritten.
+cp "$dir/a.csv" "$dir/kept.csv"
+fails_in_one_line "record onto an existing file" "not overwritten" "$twin" record --joint A1 --out "$dir/kept.csv"
+check "record onto an existing file: it is left as it was" cmp -s "$dir/a.csv" "$dir/kept.csv"
 
 # Bad inputs: exit code != 0, exactly one line on stderr naming the problem, no file.
 bad() {  # bad NAME EXPECTED_WORD ARGS...

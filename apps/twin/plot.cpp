@@ -495,7 +495,7 @@ nlohmann::json write_peaks(const PeaksRequest& o) {
     if (const sim::PoseDefinition* d = sim::find_pose(axis, r.meta.pose))
       if (std::abs(r.meta.start_kuka[axis] - d->position[axis]) > 1e-6 || std::abs(r.meta.target_kuka[axis] - d->target) > 1e-6)
         pose += "_range";
-    const ProfileSummary s = summarize(r, axis);
+    const limiter::ProfilePeaks s = limiter::profile_peaks(r, axis);
     rows.push_back({pose, r.meta.payload_kg, s.max_abs_v, s.max_abs_a, s.max_abs_j});
   }
   std::sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) {

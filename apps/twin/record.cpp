@@ -34,43 +34,6 @@ void report_error(const std::string& command, const std::string& message) {
   if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;
 }
 
-std::vector<std::string> split_text(const std::string& text, char separator) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, separator)) out.push_back(item);
-  if (!text.empty() && text.back() == separator) out.emplace_back();
-  return out;
-}
-
-std::vector<int> parse_joints(const std::string& text) {
-  std::vector<int> joints;
-  for (const std::string& item : split_text(text, ',')) {
-    const int axis = models::axis_index(item);
-    if (axis < 0) throw std::invalid_argument("--joint: unknown joint \"" + item + "\" (expected A1..A6 or E1)");
-    joints.push_back(axis);
-  }
-  if (joints.empty()) throw std::invalid_argument("--joint: expected at least one of A1..A6, E1");
-  return joints;
-}
-
-ProfileSummary summarize(const limiter::Recording& recording, int axis, const limiter::DerivationOptions& options) {
-  std::vector<double> position(recording.position_kuka.size());
-  for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
-  const limiter::Derivatives d = limiter::derive(position, recording.meta.dt_s, options);
-  ProfileSummary s;
-  s.axis = axis;
-  auto max_abs = [](const std::vector<double>& x) {
-    double m = 0;
-    for (double value : x) m = std::max(m, std::abs(value));
-    return m;
-  };
-  s.max_abs_v = max_abs(d.v);
-  s.max_abs_a = max_abs(d.a);
-  s.max_abs_j = max_abs(d.j);
-  return s;
-}
-
 void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
   cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")
       ->capture_default_str();
@@ -111,44 +74,37 @@ void finish_motion_options(MotionOptions* o) {
 
 namespace {
 
-nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
-                                   const ProfileSummary& profile) {
-  const double dt = rec.meta.dt_s;
-  return {{"file", file},
-          {"samples", rec.time_s.size()},
-          {"dt_s", dt},
-          {"duration_s", rec.time_s.back() - rec.time_s.front()},
-          {"axis", models::axis_name(profile.axis)},
-          {"units", models::is_linear(profile.axis) ? "mm" : "deg"},
-          {"max_abs_v", profile.max_abs_v},
-          {"max_abs_a", profile.max_abs_a},
-          {"max_abs_j", profile.max_abs_j},
-          {"payload_kg", rec.meta.payload_kg},
-          {"pose", rec.meta.pose},
-          {"seed", rec.meta.seed}};
+nlohmann::json peaks_json(const limiter::ProfilePeaks& p) {
+  return {{"axis", models::axis_name(p.axis)}, {"units", models::is_linear(p.axis) ? "mm" : "deg"},
+          {"max_abs_v", p.max_abs_v}, {"max_abs_a", p.max_abs_a}, {"max_abs_j", p.max_abs_j}};
 }
 
-void make_parent(const std::string& file) {
-  const fs::path parent = fs::path(file).parent_path();
-  if (!parent.empty()) fs::create_directories(parent);
-}
-
-// Records one experiment and returns its summary (also used by the demo).
-nlohmann::json record_one(const models::RobotDescription& robot, const sim::ExperimentSpec& spec,
-                          const std::string& out) {
-  const sim::ExperimentResult result = sim::run_experiment(robot, spec);
-  make_parent(out);
-  limiter::write_recording(out, result.recording);
-  return record_summary_json(out, result.recording, summarize(result.recording, spec.joints[0]));
+// The first moving axis's peaks at the top (as before synchronized motions had
+// their own), every moving axis's under "axes".
+nlohmann::json record_summary_json(const std::string& file, const sim::RecordedExperiment& r) {
+  const limiter::Recording& rec = r.recording;
+  nlohmann::json s = peaks_json(r.peaks.front());
+  s.update({{"file", file},
+            {"samples", rec.time_s.size()},
+            {"dt_s", rec.meta.dt_s},
+            {"duration_s", rec.time_s.back() - rec.time_s.front()},
+            {"payload_kg", rec.meta.payload_kg},
+            {"pose", rec.meta.pose},
+            {"seed", rec.meta.seed},
+            {"axes", nlohmann::json::array()}});
+  for (const limiter::ProfilePeaks& p : r.peaks) s["axes"].push_back(peaks_json(p));
+  return s;
 }
 
 void print_human(const nlohmann::json& s) {
   std::printf("recorded %s: %zu samples every %.0f ms, %.3f s\n", s["file"].get<std::string>().c_str(),
               s["samples"].get<size_t>(), s["dt_s"].get<double>() * 1000, s["duration_s"].get<double>());
-  const std::string u = s["units"];
-  std::printf("  %s max |v| %.2f %s/s, max |a| %.1f %s/s^2, max |j| %.0f %s/s^3 (FFD + Butterworth)\n",
-              s["axis"].get<std::string>().c_str(), s["max_abs_v"].get<double>(), u.c_str(),
-              s["max_abs_a"].get<double>(), u.c_str(), s["max_abs_j"].get<double>(), u.c_str());
+  for (const nlohmann::json& p : s["axes"]) {
+    const std::string u = p["units"];
+    std::printf("  %s max |v| %.2f %s/s, max |a| %.1f %s/s^2, max |j| %.0f %s/s^3 (FFD + Butterworth)\n",
+                p["axis"].get<std::string>().c_str(), p["max_abs_v"].get<double>(), u.c_str(),
+                p["max_abs_a"].get<double>(), u.c_str(), p["max_abs_j"].get<double>(), u.c_str());
+  }
 }
 
 }  // namespace
@@ -164,7 +120,8 @@ void register_record(CLI::App& app) {
   cmd->callback([o, out, json] {
     guarded("record", [&] {
       finish_motion_options(o);
-      const auto summary = record_one(models::load_default_robot(), o->spec, *out);
+      const auto summary =
+          record_summary_json(*out, sim::record_experiment(models::load_default_robot(), o->spec, *out));
       if (*json) std::cout << summary.dump() << std::endl;
       else print_human(summary);
     });

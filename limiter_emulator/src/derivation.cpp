@@ -1,10 +1,14 @@
 #include "twin/limiter/derivation.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <complex>
 
 #include <Eigen/Dense>
 #include <stdexcept>
+
+#include "twin/limiter/recording.hpp"
 
 namespace twin::limiter {
 namespace {
@@ -154,6 +158,18 @@ Derivatives derive_kalman(const std::vector<double>& position, double dt, const 
     x = A * x + K * (position[k] - x(0));  // (A - K C) x + K y
   }
   return out;
+}
+
+ProfilePeaks profile_peaks(const Recording& recording, int axis, const DerivationOptions& options) {
+  std::vector<double> position(recording.position_kuka.size());
+  for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
+  const Derivatives d = derive(position, recording.meta.dt_s, options);
+  const auto max_abs = [](const std::vector<double>& x) {
+    double m = 0;
+    for (double value : x) m = std::max(m, std::abs(value));
+    return m;
+  };
+  return {axis, max_abs(d.v), max_abs(d.a), max_abs(d.j)};
 }
 
 }  // namespace twin::limiter

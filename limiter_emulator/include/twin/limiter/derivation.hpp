@@ -29,6 +29,15 @@ struct Derivatives {
 Derivatives derive(const std::vector<double>& position, double dt,
                    const DerivationOptions& options = {});
 
+// The largest |v|, |a| and |j| of one axis of a recording (its KUKA units per
+// s^n), derived as above: what `twin record` reports and `twin peaks` tabulates.
+struct Recording;
+struct ProfilePeaks {
+  int axis = 0;
+  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
+};
+ProfilePeaks profile_peaks(const Recording& recording, int axis, const DerivationOptions& options = {});
+
 // The Kalman estimator of section 2-2: a 4th-order integrator (position, v, a, j)
 // observed through the position only, run as the thesis's eq. 2-7 predictor
 // x(k+1) = (A - K C) x(k) + K y(k) with the steady-state gain K. K comes from the

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "twin/limiter/derivation.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/sim/kr_c4.hpp"
 
@@ -52,5 +53,20 @@ struct ExperimentResult {
 void validate(const models::RobotDescription& robot, const ExperimentSpec& spec,
               JointVector* start = nullptr, JointVector* target = nullptr);
 ExperimentResult run_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec);
+
+// `twin record`: runs the experiment and writes its recording to `file`
+// (atomically, creating its folder), with the peaks of every moving axis. A file
+// already there is refused (std::invalid_argument naming it), never overwritten.
+struct RecordedExperiment {
+  limiter::Recording recording;
+  std::vector<limiter::ProfilePeaks> peaks;  // one per moving axis, in spec.joints order
+};
+RecordedExperiment record_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec,
+                                     const std::string& file);
+
+// "A1,A2" -> {0, 1}; throws std::invalid_argument naming `option` and the bad entry.
+std::vector<int> parse_joints(const std::string& text, const std::string& option = "--joint");
+// "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
+std::vector<std::string> split_text(const std::string& text, char separator);
 
 }  // namespace twin::sim
