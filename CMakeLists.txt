@@ -8,28 +8,42 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 
-find_package(mujoco REQUIRED)
-find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(urdfdom REQUIRED)
-find_package(assimp REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(nlohmann_json REQUIRED)
-find_package(Threads REQUIRED)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
-find_package(Ceres REQUIRED)
+option(KR210_TWIN_BUILD_TESTS "Build the tests (needs GoogleTest)" ON)
 
-enable_testing()
-include(GoogleTest)
+# Each folder finds the packages it uses. The libraries are installed as the CMake
+# package kr210_twin (cmake/kr210_twin-config.cmake.in): one targets file per part,
+# so that a part's dependencies are looked for only when it is asked for.
+include(GNUInstallDirs)
+set(TWIN_PACKAGE_PARTS planner rsi thesis_planners sim)
 
-# Test helper: one gtest executable per folder, discovered into ctest.
+# Installs a library as kr210_twin::<name> in the targets file of <part> and, unless
+# NO_HEADERS, the folder's include/ tree.
+function(twin_install target name part)
+  cmake_parse_arguments(PARSE_ARGV 3 arg "NO_HEADERS" "" "")
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS ${target} EXPORT kr210_twin-${part}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  if(NOT arg_NO_HEADERS)
+    install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  endif()
+endfunction()
+
+if(KR210_TWIN_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# Test helper: one gtest executable per folder, discovered into ctest. Without
+# tests the folders skip their test lines (if(KR210_TWIN_BUILD_TESTS)).
 function(twin_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE twin_test_support GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-# Data flow order: models -> limiter_emulator -> sim -> planner -> rsi; renders beside.
+# Data flow order: core, models -> limiter_emulator -> sim -> planner -> rsi; renders beside.
+add_subdirectory(core)
 add_subdirectory(models)
 add_subdirectory(limiter_emulator)
 add_subdirectory(sim)
@@ -39,4 +53,19 @@ add_subdirectory(renders)
 add_subdirectory(apps/twin)
 add_subdirectory(closed_loop)
 add_subdirectory(plots)
-add_subdirectory(tests)
+if(KR210_TWIN_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+include(CMakePackageConfigHelpers)
+set(TWIN_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/kr210_twin)
+foreach(part IN LISTS TWIN_PACKAGE_PARTS)
+  install(EXPORT kr210_twin-${part} NAMESPACE kr210_twin:: DESTINATION ${TWIN_CMAKE_DIR}
+    FILE kr210_twin-${part}-targets.cmake)
+endforeach()
+configure_package_config_file(cmake/kr210_twin-config.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/kr210_twin-config.cmake
+  INSTALL_DESTINATION ${TWIN_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/kr210_twin-config-version.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/kr210_twin-config.cmake ${CMAKE_CURRENT_BINARY_DIR}/kr210_twin-config-version.cmake
+  cmake/kr210_twin-xgboost.cmake DESTINATION ${TWIN_CMAKE_DIR})

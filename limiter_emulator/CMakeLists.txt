@@ -1,9 +1,10 @@
-# XGBoost ships no CMake package in Debian: its header and library are found directly.
-find_path(XGBOOST_INCLUDE_DIR xgboost/c_api.h REQUIRED)
-find_library(XGBOOST_LIBRARY xgboost REQUIRED)
+find_package(nlohmann_json REQUIRED)
+include(${PROJECT_SOURCE_DIR}/cmake/kr210_twin-xgboost.cmake)
+if(NOT kr210_twin_xgboost_FOUND)
+  message(FATAL_ERROR "XGBoost not found: xgboost/c_api.h and libxgboost are needed")
+endif()
 
 add_library(twin_limiter
-  src/limiter.cpp
   src/reference_limiter.cpp
   src/derivation.cpp
   src/recording.cpp
@@ -12,10 +13,13 @@ add_library(twin_limiter
   src/training.cpp
   src/envelope.cpp
   src/learned_limiter.cpp)
-target_include_directories(twin_limiter PUBLIC include)
-target_include_directories(twin_limiter SYSTEM PRIVATE ${XGBOOST_INCLUDE_DIR})
-target_link_libraries(twin_limiter PUBLIC twin_models PRIVATE nlohmann_json::nlohmann_json ${XGBOOST_LIBRARY})
+target_include_directories(twin_limiter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(twin_limiter PUBLIC twin_models PRIVATE nlohmann_json::nlohmann_json xgboost::xgboost)
+twin_install(twin_limiter limiter sim)
 
+if(KR210_TWIN_BUILD_TESTS)
 twin_add_test(limiter_test tests/reference_limiter_test.cpp tests/derivation_test.cpp tests/recording_test.cpp
   tests/learning_test.cpp)
 target_link_libraries(limiter_test PRIVATE twin_limiter)
+endif()

@@ -13,6 +13,8 @@ endforeach()
 configure_file(plot_scripts.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts.cpp @ONLY)
 target_sources(twin PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts.cpp)
 
+if(KR210_TWIN_BUILD_TESTS)
 add_test(NAME plot_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/plot_cli_test.sh $<TARGET_FILE:twin>
          ${PROJECT_SOURCE_DIR}/tests/support/check.sh)
 set_tests_properties(plot_cli_test PROPERTIES TIMEOUT 600)
+endif()

@@ -12,12 +12,16 @@ add_library(twin_rsi
   src/robot_lock.cpp
   src/udp.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/example_config.cpp)
-target_include_directories(twin_rsi PUBLIC include)
+target_include_directories(twin_rsi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
+twin_install(twin_rsi rsi rsi)
 
+if(KR210_TWIN_BUILD_TESTS)
 twin_add_test(rsi_test tests/message_test.cpp)
 target_link_libraries(rsi_test PRIVATE twin_rsi)
 target_compile_definitions(rsi_test PRIVATE TWIN_RSI_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 
 twin_add_test(robot_lock_test tests/robot_lock_test.cpp)
 target_link_libraries(robot_lock_test PRIVATE twin_rsi)
+endif()

@@ -1,3 +1,7 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
 add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp render.cpp plot.cpp demo.cpp tune.cpp robustness.cpp)
 target_compile_definitions(twin PRIVATE TWIN_VERSION="${PROJECT_VERSION}")
 target_link_libraries(twin PRIVATE twin_campaigns twin_closed_loop twin_renders twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11

@@ -270,7 +270,7 @@ std::string make_mjcf(const RobotDescription& robot, const Payload& payload,
 }
 
 ModelPtr compile_mjcf(const std::string& mjcf_text, const std::string& label) {
-  return compile_mjcf(mjcf_text, label, std::string(TWIN_MODELS_DIR) + "/assets");
+  return compile_mjcf(mjcf_text, label, models_dir() + "/assets");
 }
 
 ModelPtr compile_mjcf(const std::string& mjcf_text, const std::string& label,

@@ -1,8 +1,9 @@
-// Axis naming, KUKA units, URDF loading and validation, text hashing.
+// URDF loading and validation, the shipped models folder, text hashing.
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -15,11 +16,8 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "twin/models/robot.hpp"
+#include "models_location.hpp"
 #include "urdf_util.hpp"
-
-#ifndef TWIN_MODELS_DIR
-#error "TWIN_MODELS_DIR must name the models folder"
-#endif
 
 namespace twin::models {
 
@@ -43,14 +41,6 @@ constexpr double kCounterbalanceTorque = 3000;
 // ================================================================================
 
 namespace {
-
-constexpr const char* kAxisNames[kAxes] = {"A1", "A2", "A3", "A4", "A5", "A6", "E1"};
-constexpr double kPi = 3.14159265358979323846;
-
-void check_axis(int axis) {
-  if (axis < 0 || axis >= kAxes)
-    throw std::out_of_range("axis index " + std::to_string(axis) + " outside 0..6");
-}
 
 std::string joint_type_name(int type) {
   switch (type) {
@@ -109,36 +99,6 @@ urdf::ModelInterfaceSharedPtr parse_urdf_text(const std::string& text, std::stri
   return model;
 }
 
-const char* axis_name(int axis) {
-  check_axis(axis);
-  return kAxisNames[axis];
-}
-
-int axis_index(const std::string& name) {
-  for (int i = 0; i < kAxes; ++i)
-    if (name == kAxisNames[i]) return i;
-  return -1;
-}
-
-bool is_linear(int axis) {
-  check_axis(axis);
-  return axis == kE1;
-}
-
-double to_kuka(int axis, double si) {
-  check_axis(axis);
-  if (axis == kE1) return (si - 4.0) * 1000.0;  // 0..4 m -> -4000..0 mm
-  return si * 180.0 / kPi;
-}
-
-double from_kuka(int axis, double kuka) {
-  check_axis(axis);
-  if (axis == kE1) return kuka / 1000.0 + 4.0;  // -4000..0 mm -> 0..4 m
-  return kuka * kPi / 180.0;
-}
-
-double kuka_per_si(int axis) { return to_kuka(axis, 1.0) - to_kuka(axis, 0.0); }
-
 RobotDescription load_robot(const std::string& urdf_path) {
   namespace fs = std::filesystem;
   const std::string& p = urdf_path;
@@ -169,7 +129,7 @@ RobotDescription load_robot(const std::string& urdf_path) {
     chain.insert(l->parent_joint->name);
 
   for (int i = 0; i < kAxes; ++i) {
-    const std::string name = kAxisNames[i];
+    const std::string name = axis_name(i);
     const urdf::JointConstSharedPtr j = model->getJoint(name);
     if (!j) throw fail("joint " + name + " missing");
     const int want = i == kE1 ? urdf::Joint::PRISMATIC : urdf::Joint::REVOLUTE;
@@ -241,7 +201,13 @@ RobotDescription load_robot(const std::string& urdf_path) {
   return robot;
 }
 
-std::string default_urdf_path() { return std::string(TWIN_MODELS_DIR) + "/kr210_r2700_extra.urdf"; }
+std::string models_dir() {
+  const char* chosen = std::getenv("KR210_TWIN_MODELS");
+  if (chosen && *chosen) return chosen;
+  return detail::builtin_models_dir();
+}
+
+std::string default_urdf_path() { return models_dir() + "/kr210_r2700_extra.urdf"; }
 
 RobotDescription load_default_robot() { return load_robot(default_urdf_path()); }
 

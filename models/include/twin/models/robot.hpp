@@ -1,9 +1,7 @@
 // The KR 210 R2700 extra on its linear track: description, units, payload, MJCF.
 //
-// Axis order everywhere in this project is KUKA's: A1..A6, then E1 (index 6).
-// Inside the code every quantity is SI (rad, m, s). KUKA units (deg, and E1 in mm
-// with the thesis's sign convention, -4000..0 mm) appear only at the edges: CSV
-// recordings, pose tables, command-line options. See to_kuka()/from_kuka().
+// The axes, their order and units are the core's (twin/core/axes.hpp), named here
+// as twin::models::kAxes, JointVector, to_kuka(), ... as they always were.
 #pragma once
 
 #include <array>
@@ -16,23 +14,9 @@
 #include <Eigen/Geometry>
 #include <mujoco/mujoco.h>
 
+#include "twin/core/folder_names.hpp"
+
 namespace twin::models {
-
-constexpr int kAxes = 7;
-constexpr int kE1 = 6;
-using JointVector = std::array<double, kAxes>;
-
-// "A1".."A6", "E1"; axis_index() returns -1 for an unknown name.
-const char* axis_name(int axis);
-int axis_index(const std::string& name);
-bool is_linear(int axis);  // only E1
-
-// KUKA units <-> SI. Rotary axes: deg <-> rad. E1: the thesis's -4000..0 mm is
-// the carriage at 0..4 m along the track (model = kuka/1000 + 4).
-double to_kuka(int axis, double si);
-double from_kuka(int axis, double kuka);
-// KUKA units per SI unit of a distance or its rates: 180/pi (deg per rad) or 1000 (mm per m).
-double kuka_per_si(int axis);
 
 // Everything the controller and the Limiter need to know per axis (SI).
 struct AxisData {
@@ -83,7 +67,10 @@ struct RobotDescription {
 // Parses a URDF with urdfdom and checks it describes our 7 axes. Throws
 // std::runtime_error("<file>: <what is wrong>") on any problem.
 RobotDescription load_robot(const std::string& urdf_path);
-// The URDF shipped in models/ (path fixed at build time).
+// The folder with the shipped URDF, MJCF and meshes: $KR210_TWIN_MODELS if set,
+// else models/ in the build tree, <prefix>/share/kr210_twin once installed.
+std::string models_dir();
+// The URDF shipped in models_dir().
 RobotDescription load_default_robot();
 std::string default_urdf_path();
 

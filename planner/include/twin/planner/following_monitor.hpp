@@ -13,7 +13,7 @@
 
 #include <array>
 
-#include "twin/models/robot.hpp"
+#include "twin/core/folder_names.hpp"
 
 namespace twin::planner {
 

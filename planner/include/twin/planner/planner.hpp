@@ -14,7 +14,7 @@
 #include <array>
 #include <string>
 
-#include "twin/limiter/limiter.hpp"
+#include "twin/core/folder_names.hpp"
 
 namespace twin::planner {
 
