@@ -30,3 +30,8 @@ foreach(section lockstep timeout axiscorr axiscorrmon limiter-violation restart 
   add_test(NAME rsi_loopback.${section} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh
     $<TARGET_FILE:twin> ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml ${section})
 endforeach()
+
+# The installed package, used by a project of its own (tests/consumer).
+add_test(NAME consumer_package_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/consumer_test.sh
+  ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_COMMAND} ${CMAKE_CXX_COMPILER})
+set_tests_properties(consumer_package_test PROPERTIES TIMEOUT 600)

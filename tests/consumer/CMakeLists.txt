@@ -1,0 +1,15 @@
+# A project of someone else's, built against the installed package: it links the
+# planner alone (consumer_test.sh checks that no MuJoCo, Ceres or XGBoost comes with it).
+cmake_minimum_required(VERSION 3.22)
+project(kr210_twin_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(kr210_twin REQUIRED)
+add_executable(plan_one_axis plan_one_axis.cpp)
+target_link_libraries(plan_one_axis PRIVATE kr210_twin::planner)
+
+# The simulation side of the package, with the installed models found through
+# KR210_TWIN_MODELS.
+add_executable(load_shipped_robot load_shipped_robot.cpp)
+target_link_libraries(load_shipped_robot PRIVATE kr210_twin::sim)
