@@ -1,3 +1,6 @@
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
 # The speed benchmarks behind `twin bench` and the README's speed tables.
 add_library(twin_benchmarks src/benchmarks.cpp)
 target_include_directories(twin_benchmarks PUBLIC include)
