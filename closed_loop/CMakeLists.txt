@@ -7,11 +7,17 @@ target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter
 
 # Campaigns over the closed loop: the grid recorded under a truth, a planner over
 # a split of motions, the robustness sweep over random cells.
+# The model store and the learning workflow (model_store.hpp, learning.hpp) and
+# the runs' reports (run_report.hpp) live here: the default grid is recorded
+# through the campaigns.
 add_library(twin_campaigns
   src/campaign.cpp
-  src/robustness.cpp)
+  src/robustness.cpp
+  src/model_store.cpp
+  src/learning.cpp
+  src/run_report.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
-target_link_libraries(twin_campaigns PUBLIC twin_closed_loop PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(twin_campaigns PUBLIC twin_closed_loop nlohmann_json::nlohmann_json PRIVATE Threads::Threads)
 
 twin_add_test(truth_separation_test tests/truth_separation_test.cpp)
 target_link_libraries(truth_separation_test PRIVATE twin_campaigns)

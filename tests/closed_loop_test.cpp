@@ -22,7 +22,7 @@ class ClosedLoop : public twin::testing::MujocoTest {
     spec.motion.pose = pose;
     spec.motion.payload_kg = payload;
     spec.motion.seed = seed;
-    spec.bounds = "oracle";
+    spec.bounds = BoundsKind::kOracle;
     return spec;
   }
 };
@@ -75,7 +75,7 @@ TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw
   // tracks the profile at its limits; the monitor stops it or it runs infeasible.
   // Either way it is reported, never thrown.
   ClosedLoopSpec spec = motion({0}, "transp", 76, 1);
-  spec.planner = "thesis-one-step";
+  spec.planner = PlannerKind::kThesisOneStep;
   const ClosedLoopResult r = run_closed_loop(robot(), spec);
   std::printf("[ measured ] thesis-one-step, oracle, A1 transp 76 kg: reached %d, planner %s, %zu stop(s)%s%s\n",
               r.reached, r.planner_result.c_str(), r.stops.size(), r.stops.empty() ? "" : ": ",
@@ -120,11 +120,12 @@ TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
 }
 
 TEST_F(ClosedLoop, BadOptionsAreRefused) {
+  EXPECT_THROW(parse_planner("rrt"), std::invalid_argument);
+  EXPECT_THROW(parse_bounds("psychic"), std::invalid_argument);
+  EXPECT_EQ(parse_planner(to_string(PlannerKind::kThesisHorizon)), PlannerKind::kThesisHorizon);
+  EXPECT_EQ(parse_bounds(to_string(BoundsKind::kArtificial)), BoundsKind::kArtificial);
   ClosedLoopSpec spec = motion({0}, "transp", 76, 1);
-  spec.planner = "rrt";
-  EXPECT_THROW(run_closed_loop(robot(), spec), std::invalid_argument);
-  spec = motion({0}, "transp", 76, 1);
-  spec.bounds = "psychic";
+  spec.margin = 2;
   EXPECT_THROW(run_closed_loop(robot(), spec), std::invalid_argument);
 }
 

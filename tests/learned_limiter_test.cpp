@@ -147,7 +147,7 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeReachesEveryHeldOutMotion) {
           spec.motion.pose = pose;
           spec.motion.payload_kg = payload;
           spec.motion.seed = seed;
-          spec.bounds = "real";
+          spec.bounds = app::BoundsKind::kReal;
           spec.model_dir = models_dir();
           const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
           SCOPED_TRACE(std::string(models::axis_name(axis)) + " " + pose + " " + std::to_string(payload));
@@ -182,7 +182,7 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeStaysUnderTheLimitsOffTheGri
       spec.motion.start_kuka = {m.start};
       spec.motion.target_kuka = {m.target};
       spec.motion.seed = seed;
-      spec.bounds = "real";
+      spec.bounds = app::BoundsKind::kReal;
       spec.model_dir = models_dir();
       const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
       SCOPED_TRACE(std::string(models::axis_name(m.axis)) + " " + m.pose + " " + std::to_string(m.payload) + " kg " +
@@ -209,7 +209,7 @@ TEST_F(LearnedLimiter, SafeBrakeOnTheLearnedEnvelopeHoldsForSynchronizedMotions)
       spec.motion.target_kuka = {90, -60};
       spec.motion.payload_kg = payload;
       spec.motion.seed = seed;
-      spec.bounds = "real";
+      spec.bounds = app::BoundsKind::kReal;
       spec.model_dir = models_dir();
       const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
       SCOPED_TRACE(std::to_string(payload) + " kg, seed " + std::to_string(seed));
@@ -395,7 +395,7 @@ TEST_F(DeratedCell, SafeBrakeOnTheLearnedEnvelopeCausesNoStop) {
       spec.motion.joints = {kA1};
       spec.motion.pose = pose;
       spec.motion.payload_kg = payload;
-      spec.bounds = "real";
+      spec.bounds = app::BoundsKind::kReal;
       spec.model_dir = models_dir();
       spec.truth = *truth_;
       const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);

@@ -82,8 +82,8 @@ nlohmann::json bench_learning(const std::string& data, const std::string& joints
 // pooled: every single-axis motion of the test split, and 7-axis motions.
 nlohmann::json bench_planner(const models::RobotDescription& robot, bool print) {
   ClosedLoopSpec base;
-  base.bounds = "real";
-  ensure_models([&] {
+  base.bounds = BoundsKind::kReal;
+  closed_loop::prepare_models([&] {
     ClosedLoopSpec s = base;
     s.motion.joints = {0, 1, 2, 3, 4, 5, 6};
     return s;
@@ -131,9 +131,9 @@ nlohmann::json bench_rsi(const models::RobotDescription& robot, bool print) {
       sensor_socket(rsi::Endpoint::parse("127.0.0.1:0", "sensor"));
   const rsi::Endpoint sensor_at = sensor_socket.local();
   ClosedLoopSpec base;
-  base.bounds = "real";
+  base.bounds = BoundsKind::kReal;
   base.motion.joints = {0};
-  ensure_models(base);
+  closed_loop::prepare_models(base);
   std::vector<double> answer_us, round_trip_us;
   char rob_text[rsi::kMaxDatagram], in[rsi::kMaxDatagram + 1], out[rsi::kMaxDatagram];
   int lost = 0;

@@ -15,6 +15,9 @@
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
 #include "twin/closed_loop/campaign.hpp"
+#include "twin/closed_loop/learning.hpp"
+#include "twin/closed_loop/model_store.hpp"
+#include "twin/closed_loop/run_report.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::app {
@@ -132,49 +135,32 @@ void add_motion_options(CLI::App* cmd, MotionOptions* options, unsigned with);
 void finish_motion_options(MotionOptions* options);
 
 // The options `twin train`, `twin evaluate` and the commands that host a learned
-// Limiter share: where the recordings and the models are, and how to train.
-struct LearningOptions {
-  std::string data;                   // empty = the default grid, recorded on first use
-  std::string model = "data/models";
-  std::string joints = "A1,A2,A3,A4,A5,A6,E1";
-  std::string models = "linear,rf,xgb,xgb_conservative";
-  limiter::TrainingOptions training;
-  limiter::EnvelopeOptions envelope;
-  bool no_transform = false;
-
-  // The recordings folders (recording the default grid where files are missing).
-  std::vector<std::string> data_dirs() const;
-  std::string data_label() const;
-  limiter::DatasetOptions dataset_options() const;
-  // The saved model if it was trained on this dataset with these options, else null.
-  std::unique_ptr<limiter::BoundsPredictor> fresh_model(limiter::ModelKind kind, const limiter::Dataset& dataset) const;
-  std::unique_ptr<limiter::BoundsPredictor> train_and_save(limiter::ModelKind kind, const limiter::Dataset& dataset,
-                                                           double* seconds) const;
-  // The envelope (hosting a learned Limiter): trains and saves it, returns its path.
-  std::string save_envelope(const limiter::Dataset& dataset) const;
-};
+// Limiter share (closed_loop/model_store.hpp); learn.cpp registers them.
+using closed_loop::LearningOptions;
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
-// Truth against prediction, one CSV per test motion of `dataset`, into
-// DIR/<model>/<AXIS>/ (`twin evaluate --predictions`; thesis figures 3-3..3-7).
-void write_predictions(const std::string& dir, const limiter::BoundsPredictor& model, const limiter::Dataset& dataset);
-
-// Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
-nlohmann::json kuka_pose(const models::JointVector& q);
-
-struct ClosedLoopSpec;
-// The learned models a closed loop needs (the envelope for safe-brake, the
-// conservative next-sample model for the thesis planners), kept only while they
-// match spec.data's dataset and the options, trained where missing.
-// `retrain_stale`: a stale model is trained again (true for a folder the program
-// manages; false refuses one the user named). Default: true for the default folder.
-void ensure_models(const ClosedLoopSpec& spec);
-void ensure_models(const ClosedLoopSpec& spec, bool retrain_stale);
-struct ClosedLoopResult;
-// `twin plan --trace`: every cycle of a run as CSV (plots/ draws it), written atomically.
-void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);
-// `twin plan --recording`: the run's measured positions as a recording CSV.
-void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion);
-// The summary `twin plan --json` prints.
-nlohmann::json closed_loop_json(const ClosedLoopResult& r);
+using closed_loop::write_predictions;
+using closed_loop::kuka_pose;
+using closed_loop::write_trace;
+using closed_loop::write_run_recording;
+using closed_loop::closed_loop_json;
+// A mode option (--planner, --bounds, --method) parsed once, as it is given,
+// into its enum by the library's parse(text), whose one-line error (naming the
+// option, listing the values) becomes the parse error.
+template <typename Kind, typename Parse>
+CLI::Option* add_mode_option(CLI::App* cmd, const std::string& name, Kind* value, Parse parse, const std::string& help) {
+  return cmd->add_option_function<std::string>(
+      name,
+      [value, parse](const std::string& text) {
+        try {
+          *value = parse(text);
+        } catch (const std::invalid_argument& e) {
+          throw CLI::ValidationError(e.what());
+        }
+      },
+      help);
+}
+// `twin drive` refuses a missing or stale model: closed_loop::require_models
+// under its old name, until rsi_endpoints.cpp calls that itself.
+inline void ensure_models(const ClosedLoopSpec& spec) { closed_loop::require_models(spec); }
 
 }  // namespace twin::app

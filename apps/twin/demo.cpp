@@ -181,7 +181,7 @@ nlohmann::json demo(const DemoOptions& o) {
   steps.run("the learned Limiter (the A1 grid recorded and its envelope trained on first use)", [&] {
     if (!cell_data.empty()) record_grid(cell_data, {0}, 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
                                         GridKind::kThesis, o.truth);
-    return ensure_models(spec, true), 0;
+    return closed_loop::prepare_models(spec, true), 0;
   });
   const auto [robot_summary, rsi_summary] = steps.run("closed loop over RSI: twin serve + twin drive, lock-step",
                                                       [&] { return run_over_rsi(spec, motion, (dir / "rsi" / "robot.log").string()); });
@@ -195,7 +195,7 @@ nlohmann::json demo(const DemoOptions& o) {
     fs::create_directories(dir / "playbacks");
     for (int k = 1; k <= o.playbacks; ++k) {
       ClosedLoopSpec p = spec;
-      p.bounds = "oracle";
+      p.bounds = BoundsKind::kOracle;
       p.margin = 0.985;  // at the monitor's jitter (0.5 %): some stop, at different places
       p.motion.seed = k;
       const ClosedLoopResult pr = run_closed_loop(robot, p);

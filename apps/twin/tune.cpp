@@ -110,24 +110,11 @@ std::string pair_models(const std::string& root, double alpha, double gamma, boo
   return root + "/alpha" + number(alpha) + "_gamma" + number(gamma) + (calibrate ? "" : "_uncalibrated");
 }
 
-// The envelopes of a pair for `axes`, trained where missing or made from other
-// recordings or options.
-void ensure_envelopes(const std::string& dir, const std::vector<int>& axes, const limiter::EnvelopeOptions& options,
+// The envelopes of a pair for `axes` (the keys of `datasets`), trained where
+// missing or stale (closed_loop/model_store.hpp).
+void ensure_envelopes(const std::string& dir, const std::vector<int>& /*axes*/, const limiter::EnvelopeOptions& options,
                       const std::map<int, limiter::Dataset>& datasets) {
-  for (int axis : axes) {
-    const std::string path = limiter::envelope_path(dir, axis);
-    const limiter::Dataset& d = datasets.at(axis);
-    try {
-      const limiter::EnvelopeModel m = limiter::EnvelopeModel::load(path, axis);
-      if (m.dataset_hash() == d.hash && m.alpha() == options.alpha && m.gamma() == options.gamma &&
-          m.calibrated() == options.calibrate)
-        continue;
-    } catch (const std::runtime_error&) {
-      // missing or of an older format: trained below
-    }
-    fs::create_directories(fs::path(path).parent_path());
-    limiter::EnvelopeModel::train(d, options).save(path);
-  }
+  closed_loop::prepare_envelopes(dir, datasets, options);
 }
 
 struct Row {
@@ -331,7 +318,7 @@ void run_sweep(const Options& o) {
   parse_shard(o.shard, &shard, &shards);
   if (o.jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
   ClosedLoopSpec base = o.spec;
-  base.planner = "safe-brake";
+  base.planner = PlannerKind::kSafeBrake;
   validate(base);
   std::map<int, limiter::Dataset> datasets;
   const Sweep sweep = make_sweep(o, &datasets);

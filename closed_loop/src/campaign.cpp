@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "twin/limiter/dataset.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/sim/experiment.hpp"
 #include "twin/sim/truth.hpp"
@@ -271,13 +272,14 @@ std::vector<CampaignRun> campaign_runs(const models::RobotDescription& robot, co
   std::string why;
   if (!o.IsValid(&why)) throw std::invalid_argument(why);
   std::vector<CampaignRun> runs;
-  for (const std::string& planner : o.planners) {
-    const std::vector<double> q2s = planner == "safe-brake" ? std::vector<double>{0} : o.q2s;
+  const std::vector<double> test_payloads = limiter::DatasetOptions().test_payloads;  // table 3-1
+  for (app::PlannerKind planner : o.planners) {
+    const std::vector<double> q2s = planner == app::PlannerKind::kSafeBrake ? std::vector<double>{0} : o.q2s;
     for (double q2 : q2s) {
       std::mt19937_64 rng(o.offgrid_seed);  // the same motions for every planner and Q2
       if (o.split == Split::kSync) {
         for (const std::string& pose : sim::pose_names())
-          for (double payload : {6.0, 76.0})
+          for (double payload : test_payloads)
             for (const auto& [joints, targets] : synchronized_motions(robot, o.axes, o.offgrid, &rng))
               for (int s = 1; s <= o.seeds; ++s)
                 runs.push_back({planner, q2, joints[0], pose, payload, static_cast<std::uint64_t>(s), NAN, NAN, joints,
@@ -287,7 +289,9 @@ std::vector<CampaignRun> campaign_runs(const models::RobotDescription& robot, co
       for (int axis : o.axes)
         for (const std::string& pose : sim::pose_names())
           for (double payload : sim::grid_payloads(pose)) {
-            if (o.split != Split::kAll && payload != 6 && payload != 76) continue;
+            if (o.split != Split::kAll &&
+                std::find(test_payloads.begin(), test_payloads.end(), payload) == test_payloads.end())
+              continue;
             std::vector<std::pair<double, double>> ranges = {{NAN, NAN}};
             if (o.split == Split::kOffgrid) ranges = offgrid_motions(*sim::find_pose(axis, pose), o.offgrid, &rng);
             for (const auto& [start, target] : ranges)
@@ -337,7 +341,7 @@ std::string runs_csv_row(const CampaignRun& r, bool with_timings) {
   if (with_timings) std::snprintf(timings, sizeof timings, "%.1f,%.1f,", x.cycle_us_p99, x.cycle_us_max);
   char buf[512];
   std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%s%s,%s",
-                r.planner.c_str(), r.q2, r.axes_label().c_str(), r.pose.c_str(), r.payload,
+                app::to_string(r.planner), r.q2, r.axes_label().c_str(), r.pose.c_str(), r.payload,
                 static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
                 x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
                 x.final_error, x.final_command_error, x.max_limit_ratio, timings, from.c_str(), to.c_str());

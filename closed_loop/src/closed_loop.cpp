@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
+#include <utility>
 
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/envelope.hpp"
@@ -29,6 +30,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using models::JointVector;
 using models::kAxes;
+
+// The controller's cycle, as the twin runs it: one command per cycle.
+const double kCycle = sim::TwinOptions().cycle;
 
 // The recorded 100 % profile of the motion, per cycle, SI: position and FFD
 // derivatives (thesis section 2-2) of what the twin measured under the
@@ -117,7 +121,7 @@ class PredictedBounds final : public planner::BoundsSource {
 
 
 std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
-  if (spec.planner == "safe-brake") {
+  if (spec.planner == PlannerKind::kSafeBrake) {
     planner::SafeBrakeOptions o;
     o.margin = spec.margin;
     std::string why;
@@ -128,13 +132,41 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
   if (spec.q2 > 0) thesis.q2 = spec.q2;
   std::string why;
   if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2: " + why);
-  if (spec.planner == "thesis-one-step") return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
-  if (spec.planner == "thesis-horizon") return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
-  throw std::invalid_argument("--planner: expected safe-brake, thesis-one-step or thesis-horizon, got \"" +
-                              spec.planner + "\"");
+  if (spec.planner == PlannerKind::kThesisOneStep) return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
+  return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
+}
+
+constexpr std::pair<PlannerKind, const char*> kPlanners[] = {{PlannerKind::kSafeBrake, "safe-brake"},
+                                                             {PlannerKind::kThesisOneStep, "thesis-one-step"},
+                                                             {PlannerKind::kThesisHorizon, "thesis-horizon"}};
+constexpr std::pair<BoundsKind, const char*> kBounds[] = {
+    {BoundsKind::kOracle, "oracle"}, {BoundsKind::kArtificial, "artificial"}, {BoundsKind::kReal, "real"}};
+
+// One table per option: its text, the error that lists every value, the name back.
+template <typename Kind, size_t N>
+Kind parse_kind(const std::pair<Kind, const char*> (&table)[N], const std::string& text, const std::string& option) {
+  std::string valid;
+  for (size_t k = 0; k < N; ++k) {
+    if (text == table[k].second) return table[k].first;
+    valid += std::string(k == 0 ? "" : k + 1 == N ? " or " : ", ") + table[k].second;
+  }
+  throw std::invalid_argument(option + ": expected " + valid + ", got \"" + text + "\"");
+}
+template <typename Kind, size_t N>
+const char* kind_name(const std::pair<Kind, const char*> (&table)[N], Kind kind) {
+  for (const auto& [k, name] : table)
+    if (k == kind) return name;
+  return "?";
 }
 
 }  // namespace
+
+PlannerKind parse_planner(const std::string& text, const std::string& option) {
+  return parse_kind(kPlanners, text, option);
+}
+BoundsKind parse_bounds(const std::string& text, const std::string& option) { return parse_kind(kBounds, text, option); }
+const char* to_string(PlannerKind planner) { return kind_name(kPlanners, planner); }
+const char* to_string(BoundsKind bounds) { return kind_name(kBounds, bounds); }
 
 Percentiles percentiles(std::vector<double> x) {
   if (x.empty()) return {};
@@ -159,8 +191,6 @@ JointVector wire_correction(const JointVector& start, const JointVector& command
 }
 
 void validate(const ClosedLoopSpec& spec) {
-  if (spec.bounds != "oracle" && spec.bounds != "artificial" && spec.bounds != "real")
-    throw std::invalid_argument("--bounds: expected oracle, artificial or real, got \"" + spec.bounds + "\"");
   const sim::TruthSpec truth = sim::parse_truth(spec.truth);
   if (truth.kind == sim::TruthSpec::Kind::kLearned) try {
       limiter::load_envelope_set(truth.path);
@@ -217,21 +247,21 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   validate_motion(robot, spec.motion, &start_, &target_);
   Parts& p = *parts_;
   p.plan = make_planner(spec);
-  const bool ours = spec.planner == "safe-brake";
+  const bool ours = spec.planner == PlannerKind::kSafeBrake;
   const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
   p.recorded = record_profile(robot, spec.motion, spec.truth, start_, target_);
-  ptp_time_ = (p.recorded.states.size() - 1) * 0.004;
+  ptp_time_ = (p.recorded.states.size() - 1) * kCycle;
   const std::vector<int>& axes = spec.motion.joints;
   if (ours) {
-    if (spec.bounds == "oracle") {
+    if (spec.bounds == BoundsKind::kOracle) {
       p.oracle = std::make_unique<sim::Truth>(sim::parse_truth(spec.truth), robot, payload);
       p.source = std::make_unique<planner::LimiterBounds>(p.oracle->limiter());
     } else {
       p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
     }
-  } else if (spec.bounds == "oracle") {
+  } else if (spec.bounds == BoundsKind::kOracle) {
     p.source = std::make_unique<OracleBounds>(p.recorded);
   } else {
     std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
@@ -250,7 +280,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       c.speed = 1;
     }
     p.source = std::make_unique<PredictedBounds>(std::move(models), contexts,
-                                                 spec.bounds == "artificial" ? &p.recorded : nullptr);
+                                                 spec.bounds == BoundsKind::kArtificial ? &p.recorded : nullptr);
   }
   p.in.start = start_;
   p.in.target = target_;
@@ -261,7 +291,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   }
   command_ = start_;
   result_ = p.plan->begin(p.in, *p.source);
-  cycle_us_.reserve(static_cast<size_t>(10 * ptp_time_ / 0.004) + 500);
+  cycle_us_.reserve(static_cast<size_t>(10 * ptp_time_ / kCycle) + 500);
 }
 
 StreamingPlanner::~StreamingPlanner() = default;
@@ -306,7 +336,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   sim::RsiController controller(twin, *truth, rsi);
   controller.start(start);
 
-  const int max_cycles = static_cast<int>(10 * out.ptp_time / 0.004) + 500;
+  const int max_cycles = static_cast<int>(10 * out.ptp_time / kCycle) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
@@ -339,11 +369,11 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * models::kuka_per_si(axis));
   }
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
-  out.time_to_target = finished_at > 0 ? finished_at * 0.004 : 0;
+  out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
   // The executed command stream against the true limits, as the monitor sees it
   // without its jitter.
-  const double dt = 0.004;
+  const double dt = kCycle;
   const int stop_row = out.stops.empty() ? -1 : static_cast<int>(std::lround(out.stops[0].time / dt)) + 2;
   out.trace.reserve(commands.size());
   for (size_t k = 3; k < commands.size(); ++k) {
@@ -352,19 +382,19 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     for (int i = 0; i < kAxes; ++i) li.v[i] = (commands[k][i] - commands[k - 1][i]) / dt;
     limiter::Limits lim;
     if (judge->limits(li, &lim) != limiter::Status::kOk) continue;
+    TraceRow& row = out.trace.emplace_back();
+    row.t = (k - 2) * dt;
+    row.stop = static_cast<int>(k) == stop_row;
     for (int axis : axes) {
       const double v = (commands[k][axis] - commands[k - 1][axis]) / dt;
       const double a = (commands[k][axis] - 2 * commands[k - 1][axis] + commands[k - 2][axis]) / (dt * dt);
       const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
                         commands[k - 3][axis]) / (dt * dt * dt);
-      if (axis == axes[0]) {
-        const double u = models::kuka_per_si(axis);
-        const limiter::AxisLimits& l = lim.axis[axis];
-        out.trace.push_back({(k - 2) * dt, models::to_kuka(axis, commands[k][axis]), v * u, a * u, j * u,
-                             models::to_kuka(axis, out.positions[k - 3][axis]), l.velocity * u, l.accel_pos * u,
-                             -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target[axis]),
-                             static_cast<int>(k) == stop_row});
-      }
+      const double u = models::kuka_per_si(axis);
+      const limiter::AxisLimits& l = lim.axis[axis];
+      row.axes.push_back({models::to_kuka(axis, commands[k][axis]), v * u, a * u, j * u,
+                          models::to_kuka(axis, out.positions[k - 3][axis]), l.velocity * u, l.accel_pos * u,
+                          -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target[axis])});
       const double ratios[] = {std::abs(v) / lim.axis[axis].velocity, std::abs(a) / lim.axis[axis].accel_towards(a),
                                std::abs(j) / lim.axis[axis].jerk};
       for (int q = 0; q < 3; ++q)

@@ -32,7 +32,7 @@ bool RobustnessOptions::IsValid(std::string* why) const {
   if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
     return fail("--shard: expected i/n with 0 <= i < n");
   if (out.empty()) return fail("--out: required");
-  if (spec.bounds == "oracle") return fail("--bounds: oracle knows the truth; the sweep judges learned bounds");
+  if (spec.bounds == app::BoundsKind::kOracle) return fail("--bounds: oracle knows the truth; the sweep judges learned bounds");
   return true;
 }
 

@@ -77,7 +77,7 @@ TEST_F(TruthSeparation, ThePlannersCommandsAreTheSameUnderAnotherTruth) {
     spec.motion.joints = {0};
     spec.motion.pose = "conf1";
     spec.motion.payload_kg = 76;
-    spec.bounds = "real";
+    spec.bounds = app::BoundsKind::kReal;
     spec.model_dir = models();
     spec.truth = truth;
     app::StreamingPlanner plan(robot, spec);

@@ -49,7 +49,7 @@ Split parse_split(const std::string& text, const std::string& option = "--split"
 const char* to_string(Split split);
 
 struct CampaignOptions {
-  std::vector<std::string> planners = {"safe-brake"};
+  std::vector<app::PlannerKind> planners = {app::PlannerKind::kSafeBrake};
   std::vector<double> q2s = {1, 10, 100, 1000, 10000};  // the thesis planners'; safe-brake has none
   Split split = Split::kTest;
   std::vector<int> axes = {0, 1, 2, 3, 4, 5, 6};
@@ -62,7 +62,7 @@ struct CampaignOptions {
 };
 
 struct CampaignRun {
-  std::string planner;
+  app::PlannerKind planner = app::PlannerKind::kSafeBrake;
   double q2 = 0;
   int axis = 0;
   std::string pose;

@@ -14,12 +14,21 @@
 
 namespace twin::app {
 
+// --planner: ours, or the thesis's one-step and horizon problems.
+enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon };
+// --bounds: where the planner's bounds come from (see closed_loop.cpp).
+enum class BoundsKind { kOracle, kArtificial, kReal };
+// The option's text, once, at option time: throws std::invalid_argument naming
+// `option` and listing the valid values.
+PlannerKind parse_planner(const std::string& text, const std::string& option = "--planner");
+BoundsKind parse_bounds(const std::string& text, const std::string& option = "--bounds");
+const char* to_string(PlannerKind planner);  // as the option spells it
+const char* to_string(BoundsKind bounds);
+
 struct ClosedLoopSpec {
   sim::ExperimentSpec motion;            // joints, pose, payload, start, target, seed
-  std::string planner = "safe-brake";    // or thesis-one-step, thesis-horizon
-  // Where the planner's bounds come from (see closed_loop.cpp): oracle, artificial
-  // or real.
-  std::string bounds = "real";
+  PlannerKind planner = PlannerKind::kSafeBrake;
+  BoundsKind bounds = BoundsKind::kReal;
   std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
   std::string data;                      // the recordings they come from ("" = the thesis grid in data/)
   // The twin's Limiter, the truth its monitor and the yardstick PTP use:
@@ -31,13 +40,17 @@ struct ClosedLoopSpec {
   int settle_cycles = 50;                // after the last command, before the final error
 };
 
-// One cycle of a closed-loop run, for plots (thesis figures 4-2, 5-2, 2-5): the
-// command of the first moving axis with its derivatives, what the twin measured,
-// and the true limits at the command. KUKA units (deg or mm, per s, s^2, s^3).
-struct TraceRow {
-  double t = 0, q = 0, v = 0, a = 0, j = 0, q_measured = 0;
+// One cycle of a closed-loop run, for plots (thesis figures 4-2, 5-2, 2-5): per
+// moving axis the command with its derivatives, what the twin measured, and the
+// true limits at the command. KUKA units (deg or mm, per s, s^2, s^3).
+struct TraceAxis {
+  double q = 0, v = 0, a = 0, j = 0, q_measured = 0;
   double v_bound = 0, a_upper = 0, a_lower = 0, j_bound = 0, target = 0;
-  bool stop = false;  // the monitor stopped the motion on this cycle
+};
+struct TraceRow {
+  double t = 0;
+  bool stop = false;             // the monitor stopped the motion on this cycle
+  std::vector<TraceAxis> axes;   // in the order of motion.joints
 };
 
 struct ClosedLoopResult {
@@ -73,7 +86,7 @@ Percentiles percentiles(std::vector<double> x);
 double wire_value(double kuka);
 models::JointVector wire_correction(const models::JointVector& start, const models::JointVector& command);
 
-// Throws std::invalid_argument naming --planner or --bounds when unknown (cheap:
+// Throws std::invalid_argument naming the option that is out of range (cheap:
 // before any model is trained or motion recorded).
 void validate(const ClosedLoopSpec& spec);
 // The same, and the motion: its axes, pose, payload and range (sim::validate),
@@ -109,7 +122,7 @@ class StreamingPlanner {
 };
 
 // The learned models `spec` needs (the envelope, or the conservative next-sample
-// model) must be in spec.model_dir; `twin plan` trains them on first use.
+// model) must be in spec.model_dir (model_store.hpp checks and trains them).
 // Throws std::invalid_argument naming the bad option.
 ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
 

@@ -1,0 +1,37 @@
+// What a closed-loop run leaves behind, as `twin plan` and `twin plan-grid` write
+// it: the summary line, the per-cycle trace (plots/trace.gp draws it), the run
+// as a recording (`twin render` draws it), and a campaign's runs.csv, tables.md
+// and summary.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "twin/closed_loop/campaign.hpp"
+#include "twin/closed_loop/closed_loop.hpp"
+
+namespace twin::closed_loop {
+
+// Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
+nlohmann::json kuka_pose(const models::JointVector& q);
+// The summary `twin plan --json` prints.
+nlohmann::json closed_loop_json(const app::ClosedLoopResult& r);
+
+// Every cycle of a run as CSV, written atomically: t, then the first moving
+// axis's q, v, a, j, q_measured, v_bound, a_upper, a_lower, j_bound, target,
+// then stop; a synchronized motion adds the same ten columns of every further
+// moving axis after them, named <AXIS>_q ... <AXIS>_target.
+void write_trace(const std::string& path, const app::ClosedLoopResult& r, const sim::ExperimentSpec& motion);
+// The run's measured positions as a recording CSV, as `twin record` writes one.
+void write_run_recording(const std::string& path, const app::ClosedLoopResult& r, const sim::ExperimentSpec& motion);
+
+// `twin plan-grid`'s files: out/runs.csv (a row per run) and out/tables.md
+// (thesis tables 4-1 and 4-2: per planner, Q2 and axis, poses by payloads).
+// Returns the summary {runs, out, planners: {NAME: {runs, reached, stops,
+// time_ratio_mean, time_ratio_max, final_error_max, cycle_us_p99_max, cycle_us_max}}}.
+nlohmann::json write_campaign_report(const std::string& out, const CampaignOptions& campaign,
+                                     const std::vector<CampaignRun>& runs, const std::string& split_label);
+
+}  // namespace twin::closed_loop

@@ -1,0 +1,197 @@
+#include "twin/closed_loop/run_report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "twin/limiter/recording.hpp"
+#include "twin/sim/experiment.hpp"
+
+namespace twin::closed_loop {
+namespace fs = std::filesystem;
+using app::ClosedLoopResult;
+using nlohmann::json;
+
+json kuka_pose(const models::JointVector& q) {
+  json j;
+  for (int i = 0; i < models::kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
+  return j;
+}
+
+json closed_loop_json(const ClosedLoopResult& r) {
+  json reasons = json::array();
+  for (const sim::ControlledStop& s : r.stops) reasons.push_back(s.describe());
+  return {{"reached", r.reached},
+          {"stops", r.stops.size()},
+          {"stop_reasons", reasons},
+          {"planner_result", r.planner_result},
+          {"time_to_target", r.time_to_target},
+          {"ptp_time", r.ptp_time},
+          {"time_ratio", r.time_ratio},
+          {"final_error", r.final_error},
+          {"final_command_error", r.final_command_error},
+          {"max_limit_ratio", r.max_limit_ratio},
+          {"max_limit", r.max_limit},
+          {"cycles", r.cycles},
+          {"cycle_us_p50", r.cycle_us_p50},
+          {"cycle_us_p99", r.cycle_us_p99},
+          {"cycle_us_max", r.cycle_us_max},
+          {"final_position", kuka_pose(r.final_position)}};
+}
+
+namespace {
+
+std::string axes_list(const std::vector<int>& axes) {
+  std::string list;
+  for (int axis : axes) list += (list.empty() ? "" : ",") + std::string(models::axis_name(axis));
+  return list;
+}
+
+}  // namespace
+
+void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  limiter::Recording rec;
+  rec.meta.joints = axes_list(motion.joints);
+  rec.meta.pose = motion.pose;
+  rec.meta.payload_kg = motion.payload_kg;
+  rec.meta.seed = motion.seed;
+  rec.meta.limiter = "closed loop (safe-brake)";
+  for (size_t k = 0; k < r.positions.size(); ++k) {
+    models::JointVector q;
+    for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, r.positions[k][i]);
+    rec.time_s.push_back(k * rec.meta.dt_s);
+    rec.position_kuka.push_back(q);
+  }
+  rec.meta.start_kuka = rec.position_kuka.front();
+  rec.meta.target_kuka = rec.position_kuka.back();
+  limiter::write_recording(path, rec);
+}
+
+void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  // The first moving axis keeps the plain column names trace.gp plots.
+  std::string header = "t,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop";
+  for (size_t i = 1; i < motion.joints.size(); ++i)
+    for (const char* column : {"q", "v", "a", "j", "q_measured", "v_bound", "a_upper", "a_lower", "j_bound", "target"})
+      header += std::string(",") + models::axis_name(motion.joints[i]) + "_" + column;
+  std::string text = "# twin-trace 1\n# axis: " + std::string(models::axis_name(motion.joints[0])) +
+                     (motion.joints.size() > 1 ? "\n# axes: " + axes_list(motion.joints) : "") +
+                     "\n# pose: " + motion.pose + "\n# payload_kg: " + std::to_string(motion.payload_kg) +
+                     "\n# seed: " + std::to_string(motion.seed) + "\n# reached: " + (r.reached ? "1" : "0") +
+                     "\n# units: KUKA (deg or mm, per s, s^2, s^3); bounds: the true limits at the command\n" + header +
+                     "\n";
+  char cell[320];
+  for (const app::TraceRow& row : r.trace) {
+    for (size_t i = 0; i < row.axes.size(); ++i) {
+      const app::TraceAxis& x = row.axes[i];
+      std::snprintf(cell, sizeof cell, "%.6f,%.5f,%.4f,%.3f,%.6f,%.5f,%.4f,%.4f,%.3f,%.6f", x.q, x.v, x.a, x.j,
+                    x.q_measured, x.v_bound, x.a_upper, x.a_lower, x.j_bound, x.target);
+      if (i == 0) {
+        char t[32];
+        std::snprintf(t, sizeof t, "%.3f,", row.t);
+        text += t + std::string(cell) + (row.stop ? ",1" : ",0");
+      } else {
+        text += std::string(",") + cell;
+      }
+    }
+    text += '\n';
+  }
+  limiter::write_file_atomically(path, text);
+}
+
+namespace {
+
+// One markdown table: rows poses, columns payloads; cells from `cell`.
+template <typename Cell>
+std::string table(const std::vector<const CampaignRun*>& runs, const std::vector<double>& payloads, Cell cell) {
+  std::string md = "| pose |";
+  for (double p : payloads) md += " " + std::to_string(static_cast<int>(p)) + " kg |";
+  md += "\n|---|";
+  for (size_t k = 0; k < payloads.size(); ++k) md += "---|";
+  md += "\n";
+  for (const std::string& pose : sim::pose_names()) {
+    md += "| " + pose + " |";
+    for (double p : payloads) {
+      std::vector<const CampaignRun*> here;
+      for (const CampaignRun* r : runs)
+        if (r->pose == pose && r->payload == p) here.push_back(r);
+      md += " " + (here.empty() ? std::string("") : cell(here)) + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+// A cell of ours: the mean time ratio over the runs reached; of the thesis
+// planners: the mean end offset over all.
+std::string grid_cell(bool ours, const std::vector<const CampaignRun*>& here) {
+  double sum = 0;
+  int ok = 0;
+  for (const CampaignRun* r : here) {
+    ok += r->result.reached;
+    sum += ours ? (r->result.reached ? r->result.time_ratio : 0) : r->result.final_command_error;
+  }
+  char cell[64];
+  if (ours) std::snprintf(cell, sizeof cell, "%.3f / %d of %zu", ok ? sum / ok : 0.0, ok, here.size());
+  else std::snprintf(cell, sizeof cell, "%.2f / %d of %zu", sum / here.size(), ok, here.size());
+  return cell;
+}
+
+// One planner's (and Q2's) tables, per axis; synchronized motions make one
+// table, under their first axis's slot.
+std::string group_tables(const std::string& name, const std::vector<const CampaignRun*>& group,
+                         const CampaignOptions& campaign) {
+  const std::vector<int> table_axes = campaign.split == Split::kSync ? std::vector<int>{-1} : campaign.axes;
+  const bool ours = name == app::to_string(app::PlannerKind::kSafeBrake);
+  std::string md;
+  for (int axis : table_axes) {
+    std::vector<const CampaignRun*> mine;
+    std::vector<double> payloads;
+    for (const CampaignRun* r : group)
+      if (r->axis == axis || axis < 0) {
+        mine.push_back(r);
+        if (std::find(payloads.begin(), payloads.end(), r->payload) == payloads.end()) payloads.push_back(r->payload);
+      }
+    std::sort(payloads.begin(), payloads.end());
+    md += std::string("\n### ") + (axis < 0 ? "synchronized motions" : models::axis_name(axis)) +
+          (ours ? ": time ratio to the controller's PTP (mean) / runs reached\n\n"
+                : ": mean end offset (deg or mm) / successful runs\n\n");
+    md += table(mine, payloads, [ours](const std::vector<const CampaignRun*>& here) { return grid_cell(ours, here); });
+  }
+  return md;
+}
+
+}  // namespace
+
+json write_campaign_report(const std::string& out, const CampaignOptions& campaign, const std::vector<CampaignRun>& runs,
+                           const std::string& split_label) {
+  fs::create_directories(out);
+  std::string csv = runs_csv_header() + "\n";
+  for (const CampaignRun& r : runs) csv += runs_csv_row(r) + "\n";
+  limiter::write_file_atomically(out + "/runs.csv", csv);
+
+  std::string md = "# Closed-loop runs (`twin plan-grid`)\n\nBounds: " + std::string(app::to_string(campaign.spec.bounds)) +
+                   "; split: " + split_label + "; seeds per motion: " + std::to_string(campaign.seeds) +
+                   "; the controller's monitor: " + (campaign.spec.rsi.monitor ? "on" : "off") + ".\n";
+  json summary = {{"runs", runs.size()}, {"out", out}, {"planners", json::object()}};
+  std::map<std::string, std::vector<const CampaignRun*>> groups;
+  for (const CampaignRun& r : runs) {
+    std::string name = app::to_string(r.planner);
+    if (r.planner != app::PlannerKind::kSafeBrake) name += " Q2=" + std::to_string(static_cast<long>(r.q2));
+    groups[name].push_back(&r);
+  }
+  for (const auto& [name, group] : groups) {
+    const CampaignStats st = campaign_stats(group);
+    summary["planners"][name] = {{"runs", group.size()}, {"reached", st.reached}, {"stops", st.stops},
+                                 {"time_ratio_mean", st.time_ratio_mean}, {"time_ratio_max", st.time_ratio_max},
+                                 {"final_error_max", st.final_error_max}, {"cycle_us_p99_max", st.cycle_us_p99_max},
+                                 {"cycle_us_max", st.cycle_us_max}};
+    md += "\n## " + name + ": " + std::to_string(st.reached) + " of " + std::to_string(group.size()) + " reached, " +
+          std::to_string(st.stops) + " controlled stops\n";
+    md += group_tables(name, group, campaign);
+  }
+  limiter::write_file_atomically(out + "/tables.md", md);
+  return summary;
+}
+
+}  // namespace twin::closed_loop
