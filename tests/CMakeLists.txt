@@ -12,10 +12,17 @@ target_link_libraries(learned_limiter_test PRIVATE twin_closed_loop twin_sim twi
 twin_add_test(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
 
+# Planning only loads the learned models (it never trains them): the tests that
+# plan have them trained first, into data/models (the thesis grid recorded
+# where missing).
+add_test(NAME models_fixture COMMAND $<TARGET_FILE:twin> train --models linear)
+set_tests_properties(models_fixture PROPERTIES FIXTURES_SETUP models)
+
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:twin>)
 add_test(NAME cells_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_test.sh $<TARGET_FILE:twin>)
 add_test(NAME mismatched_truth_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mismatched_truth_test.sh $<TARGET_FILE:twin>)
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
+set_tests_properties(cli_test cells_test mismatched_truth_test PROPERTIES FIXTURES_REQUIRED models)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.
 add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>
   ${PROJECT_SOURCE_DIR}/cluster/tune-parallel.sh)
@@ -29,4 +36,5 @@ foreach(section lockstep timeout axiscorr axiscorrmon limiter-violation restart 
     dead-robot)
   add_test(NAME rsi_loopback.${section} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh
     $<TARGET_FILE:twin> ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml ${section})
+  set_tests_properties(rsi_loopback.${section} PROPERTIES FIXTURES_REQUIRED models)
 endforeach()

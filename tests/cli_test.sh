@@ -112,10 +112,32 @@ import json; e = json.loads(open('$dir/err.json').read()); assert 'did you mean 
 check "twin --version" bash -c "'$twin' --version | grep -q '^twin [0-9]'"
 refused "bench: robustness cells" "--robustness-cells" bench --repeat 1 --robustness --robustness-cells 0
 refused "bench: robustness options without --robustness" "only with --robustness" bench --repeat 1 --robustness-spread 0.1
+# Loading never trains: a missing, stale or broken model is refused in one line
+# naming the folder, why, and the twin train that makes it.
 printf '{"format": "twin-bounds-model 1", "kind": "xgb", "axis": "A1"}' > "$dir/models/xgb/E1.json"
-"$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models xgb --rounds 50 > /dev/null 2> "$dir/err"
-check "evaluate: a broken cached model is retrained, and says so" grep -q "retraining" "$dir/err"
-check "evaluate: ... and replaced" grep -q '"axis":"E1"' "$dir/models/xgb/E1.json"
+cp "$dir/models/xgb/E1.json" "$dir/broken.json"
+refused "evaluate: a broken model is refused, naming its format and twin train" "format.*twin train" \
+  evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models xgb --rounds 50
+check "evaluate: ... and left as it was" cmp -s "$dir/models/xgb/E1.json" "$dir/broken.json"
+refused "plan: a missing model names its folder and twin train" "$dir/none.*missing.*twin train" \
+  plan --joint A1 --model "$dir/none"
+check "plan: ... and trains nothing" test ! -e "$dir/none"
+cp -r "$dir/grid" "$dir/fewer" && rm "$dir/fewer/E1/conf1_076kg.csv"
+refused "plan: a model of other recordings is stale by its dataset hash" "dataset hash.*twin train --data" \
+  plan --joint E1 --model "$dir/models" --data "$dir/fewer"
+refused "plan-grid: an unknown planner in the list" "--planners" plan-grid --planners safe-brake,rrt --out "$dir/nopg"
+
+# plan --trace: every moving axis of a synchronized motion, the first under the
+# columns plots/trace.gp draws (the models from data/models, the models fixture).
+"$twin" plan --joint A1,A2 --pose transp --payload 76 --target 30,-100 --trace "$dir/sync_trace.csv" --json \
+  > "$dir/sync_plan.json"
+check "plan --trace: the first axis's columns, then every further moving axis's" grep -q \
+  '^t,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop,A2_q,A2_v,A2_a,A2_j,A2_q_measured,A2_v_bound,A2_a_upper,A2_a_lower,A2_j_bound,A2_target$' \
+  "$dir/sync_trace.csv"
+check "plan --trace: 22 fields on every row, both axes moving" python3 -c "
+import csv; rows = list(csv.DictReader(l for l in open('$dir/sync_trace.csv') if not l.startswith('#')))
+assert len(rows) > 100 and all(len(r) == 22 and None not in r for r in rows), len(rows)
+for q in ('q', 'A2_q'): assert abs(float(rows[-1][q]) - float(rows[0][q])) > 5, q"
 
 # Closed loop: one motion, then a small grid (oracle bounds need no models).
 "$twin" plan --joint A1 --pose shorter --payload 6 --bounds oracle --recording "$dir/run.csv" --json > "$dir/plan.json"
