@@ -25,9 +25,9 @@ struct BenchOptions {
 // envelope, its models trained here where missing (a benchmark's set-up).
 ClosedLoopSpec bench_spec(std::vector<int> joints) {
   ClosedLoopSpec spec;
-  spec.bounds = "real";
+  spec.bounds = BoundsKind::kReal;
   spec.motion.joints = std::move(joints);
-  ensure_models(spec);
+  closed_loop::prepare_models(spec);
   return spec;
 }
 

@@ -102,7 +102,7 @@ void register_drive(CLI::App& app) {
       finish_motion_options(&o->motion);
       o->run.spec.motion = o->motion.spec;
       o->run.check(models::load_default_robot());
-      ensure_models(o->run.spec);
+      closed_loop::require_models(o->run.spec);
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;
       else print_drive(summary);
