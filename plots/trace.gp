@@ -1,6 +1,6 @@
 # A closed-loop run against the bounds it was planned under (thesis figures 4-2 and
 # 5-2): the commanded position with the target and the measured position, the
-# commanded v, a, j with their bounds, and the tracking error q - q_measured; every
+# commanded v, a, j with their bounds, and the lag q - q_measured; every
 # controlled stop is a dashed vertical line through all panels and a dot on the
 # position (the marks of thesis figure 2-5).
 #
@@ -48,7 +48,10 @@ set autoscale xfix
 # Bounds are often constant: keep them off the panel's border.
 set offsets 0, 0, graph 0.06, graph 0.06
 set multiplot title ttl noenhanced font ",12"
-# Five panels from the top, the last (tracking error) shorter than the others.
+# Five panels from the top, the last (the lag) shorter than the others. The lag is
+# not a following error: the controller runs a correction 7 cycles (28 ms) after it
+# arrives, so the measured position trails the command by about 28 ms times v
+# (3.4 deg at 121 deg/s), and closes to zero at rest.
 panel = 0.17
 gap = 0.012
 top = 0.95
@@ -97,7 +100,8 @@ set ylabel sprintf("q - q_{measured} [%s]", unit)
 nice(r) = (r <= 0 ? 1 : (ns = 10**floor(log10(r / 4.0)), r / ns <= 6 ? ns : (r / ns <= 12 ? 2 * ns : (r / ns <= 30 ? 5 * ns : 10 * ns))))
 stats in using (column("q") - column("q_measured")) nooutput
 set ytics nice(STATS_max - STATS_min)
-plot in using "t":(column("q") - column("q_measured")) with lines lw 1.5 lc rgb c_meas title "tracking error", \
+plot in using "t":(column("q") - column("q_measured")) with lines lw 1.5 lc rgb c_meas \
+       title "command - measured: mostly the RSI latency x v (28 ms on the nominal cell), not a following error", \
      0 with lines lc rgb "black" dt 3 notitle
 unset multiplot
 set output

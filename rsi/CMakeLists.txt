@@ -18,6 +18,13 @@ target_include_directories(twin_rsi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOU
 target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
 twin_install(twin_rsi rsi rsi)
 
+# RSI traffic (message logs, pcap captures) into recordings: the learner's side,
+# apart so that the message layer needs neither libpcap nor the limiter.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+add_library(twin_rsi_import src/import.cpp)
+target_link_libraries(twin_rsi_import PUBLIC twin_rsi twin_limiter PRIVATE PkgConfig::PCAP)
+
 if(KR210_TWIN_BUILD_TESTS)
 twin_add_test(rsi_test tests/message_test.cpp)
 target_link_libraries(rsi_test PRIVATE twin_rsi)

@@ -6,6 +6,9 @@ target_link_libraries(twin_test_support PUBLIC twin_models GTest::gtest)
 twin_add_test(chapter2_findings_test chapter2_findings_test.cpp)
 target_link_libraries(chapter2_findings_test PRIVATE twin_sim)
 
+twin_add_test(ptp_vs_safe_brake_test ptp_vs_safe_brake_test.cpp)
+target_link_libraries(ptp_vs_safe_brake_test PRIVATE twin_sim twin_planner)
+
 twin_add_test(learned_limiter_test learned_limiter_test.cpp)
 target_link_libraries(learned_limiter_test PRIVATE twin_closed_loop twin_sim twin_limiter)
 

@@ -86,6 +86,11 @@ void set_exit_code(int code);
 // {"command": ..., "error": ...}, so that a script reading the summary line gets
 // the error there too.
 void set_json_errors(bool on);
+// The command line as given (the demo's report says it), set once by main.
+void set_command_line(int argc, char** argv);
+const std::string& command_line();
+// The commit the program was built from, "unknown" outside a git checkout.
+const char* build_commit();
 void report_error(const std::string& command, const std::string& message);
 
 // Runs `body`, turning any exception into "twin <command>: message" and exit 2.

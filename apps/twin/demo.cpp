@@ -4,6 +4,7 @@
 // RSI endpoints in lock-step, the same run in process (traced), playbacks at the
 // limits with their controlled stops, renders, an MP4, plots and a summary.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -31,6 +32,7 @@ struct DemoOptions {
   std::string truth = "reference";
   int playbacks = 8;
   bool json = false;
+  std::string command_line, commit;  // said in the report, so that it can be rerun
 };
 
 // "demo [k/n] what ... 1.2 s" on stderr, so that stdout stays the summary.
@@ -65,13 +67,21 @@ std::pair<nlohmann::json, nlohmann::json> run_over_rsi(const ClosedLoopSpec& spe
   return {to_json(robot), to_json(client)};
 }
 
+std::string utc_date() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  return text;
+}
+
 std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) out += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
   return out;
 }
 
-void write_index(const fs::path& dir, const nlohmann::json& summary, const std::vector<std::string>& stills,
+void write_index(const fs::path& dir, const nlohmann::json& summary,
+                 const std::vector<std::pair<std::string, std::string>>& stills,
                  const std::vector<std::pair<std::string, std::string>>& plots) {
   std::string h =
       "<!doctype html><html><head><meta charset=\"utf-8\"><title>KR 210 twin demo</title><style>"
@@ -88,12 +98,16 @@ void write_index(const fs::path& dir, const nlohmann::json& summary, const std::
   const auto row = [&](const std::string& what, const std::string& value) {
     h += "<tr><td>" + html_escape(what) + "</td><td>" + html_escape(value) + "</td></tr>\n";
   };
-  char buf[160];
+  char buf[200];
+  const nlohmann::json& in_process = summary["in_process"];
   row("reached", rsi["reached"].get<bool>() ? "yes" : "no");
   row("controlled stops", std::to_string(summary["robot"]["stops"].get<int>()));
-  std::snprintf(buf, sizeof buf, "%.4f", rsi["time_ratio"].get<double>());
-  row("time to target / the controller's own 100 % PTP", buf);
-  std::snprintf(buf, sizeof buf, "%.2e deg", rsi["final_error"].get<double>());
+  std::snprintf(buf, sizeof buf, "%.3f s against %.3f s: %.4f", in_process["time_to_target"].get<double>(),
+                in_process["ptp_time"].get<double>(), rsi["time_ratio"].get<double>());
+  row("time to target against the controller's own 100 % PTP", buf);
+  std::snprintf(buf, sizeof buf, "%.2e deg measured at rest (the robot's last report over RSI: %.2e deg); the last "
+                "command's: %.2e deg", in_process["final_error"].get<double>(), rsi["final_error"].get<double>(),
+                in_process["final_command_error"].get<double>());
   row("final error", buf);
   std::snprintf(buf, sizeof buf, "p50 %.1f us, p99 %.1f us, max %.1f us", rsi["cycle_us_p50"].get<double>(),
                 rsi["cycle_us_p99"].get<double>(), rsi["cycle_us_max"].get<double>());
@@ -103,14 +117,24 @@ void write_index(const fs::path& dir, const nlohmann::json& summary, const std::
   std::snprintf(buf, sizeof buf, "%d of %d stopped", summary["playbacks"]["stopped"].get<int>(),
                 summary["playbacks"]["runs"].get<int>());
   row("playbacks planned at 98.5 % of the true limits, monitor jitter 0.5 %", buf);
+  const nlohmann::json& run = summary["run"];
+  row("command", run["command"].get<std::string>());
+  row("commit, date", run["commit"].get<std::string>() + ", " + run["date"].get<std::string>());
   h += "</table>\n<h2>The motion</h2><video src=\"motion.mp4\" controls loop muted></video>\n<div class=\"grid\">";
   for (const char* camera : {"thesis", "side", "top"})
     h += std::string("<figure><img src=\"stills/") + camera + ".png\"><figcaption>" + camera + "</figcaption></figure>";
   h += "</div>\n<h2>Plots</h2>\n";
+  std::snprintf(buf, sizeof buf, "%d of %d", summary["playbacks"]["stopped"].get<int>(), summary["playbacks"]["runs"].get<int>());
+  h += std::string("<p>The playbacks are the expected finding, not a fault: one input planned at 98.5 % of the true "
+                   "limits, played ") + buf + " times stopped, each at its own place, because the monitor measures "
+       "with 0.5 % jitter and the input runs within 1.5 % of its limits. The thesis saw the same non-determinism on the "
+       "real cell, 7 of 8 playbacks stopped (figure 2-5: A2, 70 kg, conf1); its margin to the limits is not known, so "
+       "only the kind of finding compares, not the count. The planner's own runs above keep 2.5 % and do not stop.</p>\n";
   for (const auto& [file, caption] : plots)
     h += "<figure><img src=\"" + file + "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>\n";
   h += "<h2>The thesis's poses</h2><div class=\"grid\">";
-  for (const std::string& s : stills) h += "<figure><img src=\"poses/" + s + "\"><figcaption>" + s + "</figcaption></figure>";
+  for (const auto& [file, caption] : stills)
+    h += "<figure><img src=\"poses/" + file + "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>";
   h += "</div>\n<h2>Files</h2><ul><li><a href=\"summary.json\">summary.json</a></li><li><a href=\"trace.csv\">trace.csv</a>"
        "</li><li><a href=\"motion.csv\">motion.csv</a> (the run as a recording)</li><li><a href=\"rsi/robot.log\">rsi/robot.log"
        "</a> (every datagram)</li><li><a href=\"model/kr210.xml\">model/kr210.xml</a> (MJCF)</li></ul></body></html>\n";
@@ -183,7 +207,7 @@ nlohmann::json demo(const DemoOptions& o) {
     }
     return r;
   });
-  std::vector<std::string> stills;
+  std::vector<std::pair<std::string, std::string>> stills;  // file, caption
   steps.run("renders: the motion as MP4, stills from three cameras, the thesis's poses", [&] {
     RenderRequest video;
     video.recording = (dir / "motion.csv").string();
@@ -217,9 +241,19 @@ nlohmann::json demo(const DemoOptions& o) {
     poses.height = 360;
     poses.out = (dir / "poses").string();
     render_poses(poses);
-    for (const auto& e : fs::directory_iterator(dir / "poses"))
-      if (e.path().extension() == ".png") stills.push_back(e.path().filename().string());
-    std::sort(stills.begin(), stills.end());
+    // Each still captioned with its joint values, from the index render_poses wrote.
+    std::ifstream index_file(dir / "poses" / "index.json");
+    for (const nlohmann::json& still : nlohmann::json::parse(index_file)["stills"]) {
+      std::string caption = still["axis"].get<std::string>() + " " + still["pose"].get<std::string>() + ":";
+      char value[48];
+      for (int i = 0; i < models::kAxes; ++i) {
+        std::snprintf(value, sizeof value, " %s %g", models::axis_name(i), still["position"][models::axis_name(i)].get<double>());
+        caption += value;
+      }
+      std::snprintf(value, sizeof value, "; %s moves to %g %s", still["axis"].get<std::string>().c_str(),
+                    still["target"].get<double>(), still["units"].get<std::string>().c_str());
+      stills.push_back({still["file"].get<std::string>(), caption + value});
+    }
     return 0;
   });
   std::vector<std::pair<std::string, std::string>> plots;
@@ -288,7 +322,8 @@ nlohmann::json demo(const DemoOptions& o) {
       {"in_process", in_process},
       {"identical_in_process", robot_summary["final_position"] == in_process["final_position"]},
       {"playbacks", playbacks},
-      {"report", fs::absolute(dir / "index.html").lexically_normal().string()}};
+      {"report", fs::absolute(dir / "index.html").lexically_normal().string()},
+      {"run", {{"command", o.command_line}, {"commit", o.commit}, {"date", utc_date()}}}};
   steps.run("the report (index.html)", [&] {
     limiter::write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
     write_index(dir, summary, stills, plots);
@@ -311,6 +346,8 @@ void register_demo(CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
   cmd->callback([o] {
     guarded("demo", [&] {
+      o->command_line = command_line();
+      o->commit = build_commit();
       const auto t0 = Clock::now();
       nlohmann::json summary = demo(*o);
       summary["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();

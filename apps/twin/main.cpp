@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
   twin::app::register_plot(app);
   twin::app::register_tune(app);
   twin::app::register_robustness(app);
+  twin::app::set_command_line(argc, argv);
   for (int i = 1; i < argc; ++i)
     if (std::string(argv[i]) == "--json") twin::app::set_json_errors(true);
   // A first word that is no command: say so (CLI11 says "A subcommand is required").

@@ -29,6 +29,15 @@ namespace {
 bool g_json_errors = false;
 }
 void set_json_errors(bool on) { g_json_errors = on; }
+
+namespace {
+std::string g_command_line;
+}
+void set_command_line(int argc, char** argv) {
+  g_command_line = "twin";
+  for (int i = 1; i < argc; ++i) g_command_line += std::string(" ") + argv[i];
+}
+const std::string& command_line() { return g_command_line; }
 void report_error(const std::string& command, const std::string& message) {
   std::fprintf(stderr, "%s: %s\n", command.c_str(), message.c_str());
   if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;

@@ -31,6 +31,11 @@
 // a viability test, and the landing is closed-form. (The thesis's problems stay in
 // Ceres, thesis_planners.hpp; this is the same question shaped until it fits the
 // cycle.) step() allocates nothing and never throws.
+//
+// The emulated controller's PTP (sim/ptp.hpp) rests on the same idea, yet the two
+// share no code, on purpose: the PTP plays the controller and is the yardstick of
+// every time ratio, so a bug they shared would hide itself. They are checked
+// against each other instead (tests/ptp_vs_safe_brake_test).
 #pragma once
 
 #include <array>

@@ -15,6 +15,13 @@
 // acceleration and jerk limits alike by p. A lower speed is therefore not the 100 %
 // motion slowed down in time (that would scale them by p, p^2, p^3): its
 // acceleration and jerk phases keep their 100 % durations.
+//
+// Our planner, safe-brake (planner/safe_brake.hpp), works by the same idea (a
+// braking manoeuvre that must stay viable, an exact landing) but shares none of
+// this code, on purpose: this PTP plays the controller nobody knows and is the
+// yardstick every time ratio is measured against. A bug in shared code would move
+// the yardstick with the planner and hide itself. tests/ptp_vs_safe_brake_test
+// holds the two against each other on seeded random motions.
 #pragma once
 
 #include <string>
