@@ -4,7 +4,8 @@ add_library(twin_models
   src/kinematics.cpp
   src/mjcf.cpp
   src/mujoco_support.cpp
-  src/dynamics.cpp)
+  src/dynamics.cpp
+  src/joint_list.cpp)
 target_include_directories(twin_models PUBLIC include)
 target_link_libraries(twin_models PUBLIC mujoco::mujoco Eigen3::Eigen
   PRIVATE urdfdom::urdfdom_model assimp::assimp)

@@ -15,6 +15,7 @@
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
 #include "twin/closed_loop/campaign.hpp"
+#include "twin/models/joint_list.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::app {
@@ -96,23 +97,17 @@ void guarded(const char* command, F&& body) {
   }
 }
 
-// The moving axis's profile from the recorded positions, as thesis section 2-2
-// derives it (FFD with a Butterworth low-pass after each derivative), KUKA units.
-struct ProfileSummary {
-  int axis = 0;
-  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
-};
-ProfileSummary summarize(const limiter::Recording& recording, int axis,
-                         const limiter::DerivationOptions& options = {});
+// From the libraries: a recording's peaks (limiter/derivation.hpp), joint lists
+// and fields (models/joint_list.hpp).
+using limiter::ProfileSummary;
+using limiter::summarize;
+using models::parse_joints;
 
-// "A1,A2" -> {0, 1}; throws std::invalid_argument naming the bad entry.
-std::vector<int> parse_joints(const std::string& text);
 // Runs body(k) for k in [0, count) on `jobs` threads (body must not throw),
 // counting each finished one on stderr as "\r<label>done/total runs  N s".
 using closed_loop::RunProgress;
 using closed_loop::run_parallel;
-// "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
-std::vector<std::string> split_text(const std::string& text, char separator);
+using models::split_text;
 
 // The options `twin record` and later motion commands share.
 struct MotionOptions {

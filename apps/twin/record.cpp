@@ -34,43 +34,6 @@ void report_error(const std::string& command, const std::string& message) {
   if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;
 }
 
-std::vector<std::string> split_text(const std::string& text, char separator) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, separator)) out.push_back(item);
-  if (!text.empty() && text.back() == separator) out.emplace_back();
-  return out;
-}
-
-std::vector<int> parse_joints(const std::string& text) {
-  std::vector<int> joints;
-  for (const std::string& item : split_text(text, ',')) {
-    const int axis = models::axis_index(item);
-    if (axis < 0) throw std::invalid_argument("--joint: unknown joint \"" + item + "\" (expected A1..A6 or E1)");
-    joints.push_back(axis);
-  }
-  if (joints.empty()) throw std::invalid_argument("--joint: expected at least one of A1..A6, E1");
-  return joints;
-}
-
-ProfileSummary summarize(const limiter::Recording& recording, int axis, const limiter::DerivationOptions& options) {
-  std::vector<double> position(recording.position_kuka.size());
-  for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
-  const limiter::Derivatives d = limiter::derive(position, recording.meta.dt_s, options);
-  ProfileSummary s;
-  s.axis = axis;
-  auto max_abs = [](const std::vector<double>& x) {
-    double m = 0;
-    for (double value : x) m = std::max(m, std::abs(value));
-    return m;
-  };
-  s.max_abs_v = max_abs(d.v);
-  s.max_abs_a = max_abs(d.a);
-  s.max_abs_j = max_abs(d.j);
-  return s;
-}
-
 void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
   cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")
       ->capture_default_str();

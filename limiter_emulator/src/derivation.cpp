@@ -1,5 +1,6 @@
 #include "twin/limiter/derivation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 
@@ -154,6 +155,23 @@ Derivatives derive_kalman(const std::vector<double>& position, double dt, const 
     x = A * x + K * (position[k] - x(0));  // (A - K C) x + K y
   }
   return out;
+}
+
+ProfileSummary summarize(const Recording& recording, int axis, const DerivationOptions& options) {
+  std::vector<double> position(recording.position_kuka.size());
+  for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
+  const Derivatives d = derive(position, recording.meta.dt_s, options);
+  ProfileSummary s;
+  s.axis = axis;
+  auto max_abs = [](const std::vector<double>& x) {
+    double m = 0;
+    for (double value : x) m = std::max(m, std::abs(value));
+    return m;
+  };
+  s.max_abs_v = max_abs(d.v);
+  s.max_abs_a = max_abs(d.a);
+  s.max_abs_j = max_abs(d.j);
+  return s;
 }
 
 }  // namespace twin::limiter

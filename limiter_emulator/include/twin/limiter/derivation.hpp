@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "twin/limiter/recording.hpp"
+
 namespace twin::limiter {
 
 enum class Difference { kForward, kBackward };
@@ -46,5 +48,13 @@ Derivatives derive_kalman(const std::vector<double>& position, double dt, const 
 
 // Zero-phase Butterworth low-pass (forward-backward), in place.
 void butterworth_zero_phase(std::vector<double>* signal, double dt, int order, double cutoff_hz);
+
+// The moving axis's profile from the recorded positions, as thesis section 2-2
+// derives it (FFD with a Butterworth low-pass after each derivative), KUKA units.
+struct ProfileSummary {
+  int axis = 0;
+  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
+};
+ProfileSummary summarize(const Recording& recording, int axis, const DerivationOptions& options = {});
 
 }  // namespace twin::limiter
