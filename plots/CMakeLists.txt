@@ -1,5 +1,5 @@
-# The gnuplot scripts of `twin plot`, built into the program (see plot_scripts.cpp.in),
-# and the command's shell test.
+# twin_plots: thesis-style figures drawn by gnuplot (plots.hpp), its scripts built
+# into the library (see plot_scripts.cpp.in), and the commands' shell test.
 set(TWIN_PLOT_KINDS prediction peaks trace stops front robustness)
 foreach(kind IN LISTS TWIN_PLOT_KINDS)
   file(READ ${kind}.gp TWIN_PLOT_${kind})
@@ -11,7 +11,10 @@ foreach(kind IN LISTS TWIN_PLOT_KINDS)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${kind}.gp)
 endforeach()
 configure_file(plot_scripts.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts.cpp @ONLY)
-target_sources(twin PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts.cpp)
+add_library(twin_plots src/plot.cpp src/gnuplot.cpp src/peaks.cpp ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts.cpp)
+target_include_directories(twin_plots PUBLIC include)
+target_link_libraries(twin_plots PUBLIC nlohmann_json::nlohmann_json PRIVATE twin_sim twin_limiter twin_models)
+target_link_libraries(twin PRIVATE twin_plots)
 
 add_test(NAME plot_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/plot_cli_test.sh $<TARGET_FILE:twin>
          ${PROJECT_SOURCE_DIR}/tests/support/check.sh)

@@ -60,19 +60,6 @@ nlohmann::json render_poses(const RenderRequest& request);
 void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
 void register_tune(CLI::App& app);    // tune: (alpha, gamma) sweeps, shards and their merge
 
-// `twin plot` (plot.cpp): a thesis-style figure from a CSV, drawn by gnuplot.
-struct PlotRequest {
-  std::string kind, in, out, title, size, unit;  // kind: prediction, compare, peaks, trace, stops, front, robustness
-  bool squared = false, json = false;
-};
-nlohmann::json draw_plot(const PlotRequest& request);  // the PNG's summary; throws naming the input
-// `twin peaks`: peak |v|, |a|, |j| per recording of an axis, as CSV.
-struct PeaksRequest {
-  std::string data, joint = "A1", out;
-  bool json = false;
-};
-nlohmann::json write_peaks(const PeaksRequest& request);
-
 using closed_loop::GridKind;
 using closed_loop::GridSummary;
 using closed_loop::record_grid;

@@ -17,6 +17,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/plots/plots.hpp"
 #include "twin/sim/truth.hpp"
 
 namespace twin::app {
@@ -24,6 +25,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using plots::PeaksRequest;
+using plots::PlotRequest;
 
 struct DemoOptions {
   std::string out = "out/demo";

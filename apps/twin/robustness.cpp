@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "twin/closed_loop/robustness.hpp"
+#include "twin/plots/plots.hpp"
 
 namespace twin::app {
 
@@ -47,7 +48,7 @@ void register_robustness(CLI::App& app) {
         s = closed_loop::run_robustness(o->sweep);
       }
       if (!o->no_plot) {
-        PlotRequest plot;
+        plots::PlotRequest plot;
         plot.kind = "robustness";
         plot.in = o->sweep.out + "/cells.csv";
         plot.out = o->sweep.out + "/robustness.png";

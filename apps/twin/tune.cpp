@@ -19,6 +19,7 @@
 #include "twin/closed_loop/closed_loop.hpp"
 #include "commands.hpp"
 #include "twin/limiter/envelope.hpp"
+#include "twin/plots/plots.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/sim/experiment.hpp"
 
@@ -250,7 +251,7 @@ nlohmann::json finish(const Sweep& sweep, const std::vector<Row>& rows, const st
   // A sweep where no run reached has no time ratio to place a pair at: no plot.
   const bool any_reached = std::any_of(pairs.begin(), pairs.end(), [](const PairSummary& p) { return p.reached > 0; });
   if (plot && any_reached) {
-    PlotRequest request;
+    plots::PlotRequest request;
     request.kind = "front";
     request.in = out + "/front.csv";
     request.out = out + "/front.png";
