@@ -8,9 +8,13 @@ find_path(OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 add_library(twin_renders
   src/renderer.cpp
   src/png.cpp
-  src/video.cpp)
+  src/video.cpp
+  src/render_job.cpp
+  src/signal_stop.cpp)
 target_include_directories(twin_renders PUBLIC include PRIVATE ${OSMESA_INCLUDE_DIR})
 target_link_libraries(twin_renders PUBLIC twin_models PRIVATE ${OSMESA_LIBRARY} PNG::PNG Threads::Threads)
+# render_job.hpp: recordings and the thesis's poses as pictures, for `twin render` and the demo.
+target_link_libraries(twin_renders PUBLIC nlohmann_json::nlohmann_json PRIVATE twin_sim twin_limiter)
 
 twin_add_test(render_test tests/render_test.cpp)
 target_link_libraries(render_test PRIVATE twin_renders)

@@ -39,24 +39,6 @@ void register_rsi_endpoints(CLI::App& app);  // serve, drive
 void register_import(CLI::App& app);
 void register_render(CLI::App& app);  // off-screen frames, MP4, pose stills
 
-// What `twin render` draws (render.cpp); the demo asks for the same.
-struct RenderRequest {
-  std::string recording;
-  int every = 0;  // 0: 25 frames per second of the recording's time
-  std::string camera = "thesis";
-  int width = 640, height = 480;
-  bool path = false;
-  std::string out;
-  std::string mp4;
-  bool poses = false;
-  double payload_kg = 76;
-  bool no_label = false;
-  bool json = false;
-};
-// A recording's motion as PNG frames (out) and/or an MP4; returns the summary.
-nlohmann::json render_recording(const RenderRequest& request);
-// A still of every thesis pose into out, with index.json; returns the summary.
-nlohmann::json render_poses(const RenderRequest& request);
 void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
 void register_tune(CLI::App& app);    // tune: (alpha, gamma) sweeps, shards and their merge
 

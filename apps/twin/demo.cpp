@@ -18,6 +18,7 @@
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/plots/plots.hpp"
+#include "twin/renders/render_job.hpp"
 #include "twin/sim/truth.hpp"
 
 namespace twin::app {
@@ -27,6 +28,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using plots::PeaksRequest;
 using plots::PlotRequest;
+using renders::RenderRequest;
 
 struct DemoOptions {
   std::string out = "out/demo";
