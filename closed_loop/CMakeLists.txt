@@ -9,9 +9,15 @@ target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_limiter
 # a split of motions, the robustness sweep over random cells.
 add_library(twin_campaigns
   src/campaign.cpp
-  src/robustness.cpp)
+  src/robustness.cpp
+  src/tune.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
 target_link_libraries(twin_campaigns PUBLIC twin_closed_loop PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+# The (alpha, gamma) sweep (tune.hpp) returns its summary as JSON and plots its front.
+target_link_libraries(twin_campaigns PUBLIC nlohmann_json::nlohmann_json PRIVATE twin_plots)
 
 twin_add_test(truth_separation_test tests/truth_separation_test.cpp)
 target_link_libraries(truth_separation_test PRIVATE twin_campaigns)
+
+twin_add_test(tune_rows_test tests/tune_rows_test.cpp)
+target_link_libraries(tune_rows_test PRIVATE twin_campaigns)
