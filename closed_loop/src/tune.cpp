@@ -456,13 +456,15 @@ nlohmann::json run_tune(const TuneOptions& o, const TuneHooks& hooks) {
 }
 
 nlohmann::json merge_tune(const TuneOptions& o) {
+  Sweep sweep;
   std::string key;
-  const Sweep sweep = read_manifest(o.merge[0], &key);
   std::vector<TuneRow> rows;
-  for (const std::string& dir : o.merge) {
+  for (size_t k = 0; k < o.merge.size(); ++k) {
+    const std::string& dir = o.merge[k];
     std::string other;
-    read_manifest(dir, &other);
-    if (other != key)
+    const Sweep read = read_manifest(dir, &other);
+    if (k == 0) sweep = read, key = other;
+    else if (other != key)
       throw std::runtime_error(dir + "/tune.json: key: another sweep than " + o.merge[0] +
                                "'s (pairs, motions, seeds, truth or recordings differ)");
     const std::vector<TuneRow> more = read_tune_rows(dir + "/runs.csv", false);
