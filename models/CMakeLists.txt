@@ -4,8 +4,7 @@ add_library(twin_models
   src/kinematics.cpp
   src/mjcf.cpp
   src/mujoco_support.cpp
-  src/dynamics.cpp
-  src/joint_list.cpp)
+  src/dynamics.cpp)
 target_include_directories(twin_models PUBLIC include)
 target_link_libraries(twin_models PUBLIC mujoco::mujoco Eigen3::Eigen
   PRIVATE urdfdom::urdfdom_model assimp::assimp)

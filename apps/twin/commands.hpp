@@ -15,7 +15,6 @@
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/training.hpp"
 #include "twin/closed_loop/campaign.hpp"
-#include "twin/models/joint_list.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::app {
@@ -66,17 +65,12 @@ void guarded(const char* command, F&& body) {
   }
 }
 
-// From the libraries: a recording's peaks (limiter/derivation.hpp), joint lists
-// and fields (models/joint_list.hpp).
-using limiter::ProfileSummary;
-using limiter::summarize;
-using models::parse_joints;
-
+using sim::parse_joints;  // "A1,A2" -> {0, 1}
 // Runs body(k) for k in [0, count) on `jobs` threads (body must not throw),
 // counting each finished one on stderr as "\r<label>done/total runs  N s".
 using closed_loop::RunProgress;
 using closed_loop::run_parallel;
-using models::split_text;
+using sim::split_text;  // "a,b," -> {"a", "b", ""}
 
 // The options `twin record` and later motion commands share.
 struct MotionOptions {

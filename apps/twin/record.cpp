@@ -75,7 +75,7 @@ void finish_motion_options(MotionOptions* o) {
 namespace {
 
 nlohmann::json record_summary_json(const std::string& file, const limiter::Recording& rec,
-                                   const ProfileSummary& profile) {
+                                   const limiter::ProfilePeaks& profile) {
   const double dt = rec.meta.dt_s;
   return {{"file", file},
           {"samples", rec.time_s.size()},
@@ -102,7 +102,7 @@ nlohmann::json record_one(const models::RobotDescription& robot, const sim::Expe
   const sim::ExperimentResult result = sim::run_experiment(robot, spec);
   make_parent(out);
   limiter::write_recording(out, result.recording);
-  return record_summary_json(out, result.recording, summarize(result.recording, spec.joints[0]));
+  return record_summary_json(out, result.recording, limiter::profile_peaks(result.recording, spec.joints[0]));
 }
 
 void print_human(const nlohmann::json& s) {

@@ -12,7 +12,6 @@
 
 #include "twin/closed_loop/campaign.hpp"
 #include "twin/limiter/recording.hpp"
-#include "twin/models/joint_list.hpp"
 #include "twin/plots/plots.hpp"
 #include "twin/sim/experiment.hpp"
 
@@ -47,7 +46,7 @@ double parse_number(const std::string& option, const std::string& text) {
 // "0,0.1,0.2" or "START:STOP:STEP" (STOP included), each >= 0.
 std::vector<double> parse_values(const std::string& option, const std::string& text) {
   std::vector<double> out;
-  const std::vector<std::string> range = models::split_text(text, ':');
+  const std::vector<std::string> range = sim::split_text(text, ':');
   if (range.size() == 3) {
     const double start = parse_number(option, range[0]), stop = parse_number(option, range[1]),
                  step = parse_number(option, range[2]);
@@ -58,7 +57,7 @@ std::vector<double> parse_values(const std::string& option, const std::string& t
     // Rounded to 12 digits so that 0.1 + 2 * 0.1 prints as 0.3.
     for (long k = 0; k < count; ++k) out.push_back(std::round((start + k * step) * 1e12) / 1e12);
   } else if (range.size() == 1) {
-    for (const std::string& item : models::split_text(text, ',')) out.push_back(parse_number(option, item));
+    for (const std::string& item : sim::split_text(text, ',')) out.push_back(parse_number(option, item));
   } else {
     throw std::invalid_argument(option + ": expected a list (0,0.1) or START:STOP:STEP, got \"" + text + "\"");
   }
@@ -146,8 +145,8 @@ class RowFields {
     const size_t open = line.find('"'), close = line.rfind('"');
     if (open == std::string::npos || close == open || close + 1 >= line.size() || line[close + 1] != ',')
       fail("expected the quoted stop_reason");
-    head_ = models::split_text(line.substr(0, open), ',');
-    tail_ = models::split_text(line.substr(close + 2), ',');
+    head_ = sim::split_text(line.substr(0, open), ',');
+    tail_ = sim::split_text(line.substr(close + 2), ',');
     reason_ = line.substr(open + 1, close - open - 1);
     if (head_.size() != 10 || !head_.back().empty() || tail_.size() != 3) fail("expected 13 fields");
   }
@@ -334,9 +333,9 @@ Sweep make_sweep(const TuneOptions& o, const TuneHooks& hooks, std::map<int, lim
     for (double g : parse_values("--gamma", o.gammas)) s.pairs.push_back({a, g});
   if (o.seeds < 1) throw std::invalid_argument("--seeds: expected >= 1, got " + std::to_string(o.seeds));
   s.seeds = o.seeds;
-  const std::vector<std::string> poses = o.poses.empty() ? sim::pose_names() : models::split_text(o.poses, ',');
+  const std::vector<std::string> poses = o.poses.empty() ? sim::pose_names() : sim::split_text(o.poses, ',');
   const std::vector<double> payloads = parse_values("--payload", o.payloads);
-  const std::vector<int> axes = models::parse_joints(o.joints);
+  const std::vector<int> axes = sim::parse_joints(o.joints);
   for (int axis : axes)
     for (const std::string& pose : poses) {
       if (!sim::find_pose(axis, pose)) throw std::invalid_argument("--pose: no pose \"" + pose + "\" of " + models::axis_name(axis));

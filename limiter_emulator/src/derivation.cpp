@@ -1,11 +1,14 @@
 #include "twin/limiter/derivation.hpp"
 
 #include <algorithm>
+
 #include <cmath>
 #include <complex>
 
 #include <Eigen/Dense>
 #include <stdexcept>
+
+#include "twin/limiter/recording.hpp"
 
 namespace twin::limiter {
 namespace {
@@ -157,21 +160,16 @@ Derivatives derive_kalman(const std::vector<double>& position, double dt, const 
   return out;
 }
 
-ProfileSummary summarize(const Recording& recording, int axis, const DerivationOptions& options) {
+ProfilePeaks profile_peaks(const Recording& recording, int axis, const DerivationOptions& options) {
   std::vector<double> position(recording.position_kuka.size());
   for (size_t k = 0; k < position.size(); ++k) position[k] = recording.position_kuka[k][axis];
   const Derivatives d = derive(position, recording.meta.dt_s, options);
-  ProfileSummary s;
-  s.axis = axis;
-  auto max_abs = [](const std::vector<double>& x) {
+  const auto max_abs = [](const std::vector<double>& x) {
     double m = 0;
     for (double value : x) m = std::max(m, std::abs(value));
     return m;
   };
-  s.max_abs_v = max_abs(d.v);
-  s.max_abs_a = max_abs(d.a);
-  s.max_abs_j = max_abs(d.j);
-  return s;
+  return {axis, max_abs(d.v), max_abs(d.a), max_abs(d.j)};
 }
 
 }  // namespace twin::limiter

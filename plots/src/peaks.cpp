@@ -9,7 +9,6 @@
 
 #include "twin/limiter/derivation.hpp"
 #include "twin/limiter/recording.hpp"
-#include "twin/models/joint_list.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/plots/plots.hpp"
 #include "twin/sim/experiment.hpp"
@@ -43,7 +42,7 @@ std::vector<std::string> recordings_of(const fs::path& folder) {
 
 PeakRow peak_row(const std::string& file, int axis) {
   const limiter::Recording r = limiter::read_recording(file);
-  const std::vector<int> moving = models::parse_joints(r.meta.joints);
+  const std::vector<int> moving = sim::parse_joints(r.meta.joints);
   if (std::find(moving.begin(), moving.end(), axis) == moving.end())
     throw std::runtime_error(file + ": a recording of " + r.meta.joints + ", not " + models::axis_name(axis));
   // The extended grid's motions (other speeds, mid-range) would mix with the
@@ -57,7 +56,7 @@ PeakRow peak_row(const std::string& file, int axis) {
   if (const sim::PoseDefinition* d = sim::find_pose(axis, r.meta.pose))
     if (std::abs(r.meta.start_kuka[axis] - d->position[axis]) > 1e-6 || std::abs(r.meta.target_kuka[axis] - d->target) > 1e-6)
       pose += "_range";
-  const limiter::ProfileSummary s = limiter::summarize(r, axis);
+  const limiter::ProfilePeaks s = limiter::profile_peaks(r, axis);
   return {pose, r.meta.payload_kg, s.max_abs_v, s.max_abs_a, s.max_abs_j};
 }
 
@@ -79,7 +78,7 @@ std::string peaks_text(const std::string& data, int axis, const std::vector<Peak
 }  // namespace
 
 nlohmann::json write_peaks(const PeaksRequest& o) {
-  const std::vector<int> axes = models::parse_joints(o.joint);
+  const std::vector<int> axes = sim::parse_joints(o.joint);
   if (axes.size() != 1) throw std::invalid_argument("--joint: expected one axis, got \"" + o.joint + "\"");
   const int axis = axes[0];
   std::vector<PeakRow> rows;

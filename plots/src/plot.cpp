@@ -16,9 +16,9 @@
 #include <unistd.h>
 
 #include "gnuplot.hpp"
-#include "twin/models/joint_list.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/plots/plots.hpp"
+#include "twin/sim/experiment.hpp"
 
 namespace twin::plots {
 
@@ -95,7 +95,7 @@ CsvInfo check_csv(const std::string& path, const Kind& kind) {
       }
       continue;
     }
-    const std::vector<std::string> fields = models::split_text(line, ',');
+    const std::vector<std::string> fields = sim::split_text(line, ',');
     if (header.empty()) {
       header = fields;
       for (const std::string& c : kind.columns) {
@@ -177,7 +177,7 @@ struct Labelled {
 
 std::vector<Labelled> parse_list(const std::string& in) {
   std::vector<Labelled> items;
-  for (const std::string& item : models::split_text(in, ',')) {
+  for (const std::string& item : sim::split_text(in, ',')) {
     Labelled l;
     const size_t eq = item.rfind('=');
     if (eq == std::string::npos || fs::exists(item)) {

@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "twin/limiter/recording.hpp"
-#include "twin/models/joint_list.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/renders/render.hpp"
 #include "twin/sim/experiment.hpp"
@@ -100,7 +99,7 @@ models::JointVector si_of(const models::JointVector& kuka) {
 std::vector<int> moving_axes(const limiter::Recording& rec) {
   std::vector<bool> moving(models::kAxes, false);
   try {
-    for (int axis : models::parse_joints(rec.meta.joints)) moving[axis] = true;
+    for (int axis : sim::parse_joints(rec.meta.joints)) moving[axis] = true;
   } catch (const std::invalid_argument&) {
     // a header naming no axis we know: the positions alone tell
   }
@@ -209,7 +208,7 @@ nlohmann::json render_recording(const RenderRequest& o) {
   if (video) video->finish();
   written.keep();
   nlohmann::json axes = nlohmann::json::array();
-  for (const std::string& a : models::split_text(m.axes, ',')) axes.push_back(a);
+  for (const std::string& a : sim::split_text(m.axes, ',')) axes.push_back(a);
   return {{"mode", "recording"},       {"recording", o.recording},
           {"frames", m.frames.size()}, {"every", m.every},
           {"fps", m.fps},              {"axes", axes},

@@ -2,6 +2,7 @@
 #include "twin/sim/truth.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "twin/limiter/learned_limiter.hpp"
@@ -177,6 +178,26 @@ ExperimentResult run_experiment(const models::RobotDescription& robot, const Exp
   push(0.0, out.start);
   for (size_t k = 0; k < n; ++k) push(out.program.time[k], out.program.measured[k]);
   return out;
+}
+
+std::vector<std::string> split_text(const std::string& text, char separator) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, separator)) out.push_back(item);
+  if (!text.empty() && text.back() == separator) out.emplace_back();
+  return out;
+}
+
+std::vector<int> parse_joints(const std::string& text, const std::string& option) {
+  std::vector<int> joints;
+  for (const std::string& item : split_text(text, ',')) {
+    const int axis = models::axis_index(item);
+    if (axis < 0) throw std::invalid_argument(option + ": unknown joint \"" + item + "\" (expected A1..A6 or E1)");
+    joints.push_back(axis);
+  }
+  if (joints.empty()) throw std::invalid_argument(option + ": expected at least one of A1..A6, E1");
+  return joints;
 }
 
 }  // namespace twin::sim

@@ -10,8 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "twin/limiter/recording.hpp"
-
 namespace twin::limiter {
 
 enum class Difference { kForward, kBackward };
@@ -31,6 +29,15 @@ struct Derivatives {
 Derivatives derive(const std::vector<double>& position, double dt,
                    const DerivationOptions& options = {});
 
+// The largest |v|, |a| and |j| of one axis of a recording (its KUKA units per
+// s^n), derived as above: what `twin record` reports and `twin peaks` tabulates.
+struct Recording;
+struct ProfilePeaks {
+  int axis = 0;
+  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
+};
+ProfilePeaks profile_peaks(const Recording& recording, int axis, const DerivationOptions& options = {});
+
 // The Kalman estimator of section 2-2: a 4th-order integrator (position, v, a, j)
 // observed through the position only, run as the thesis's eq. 2-7 predictor
 // x(k+1) = (A - K C) x(k) + K y(k) with the steady-state gain K. K comes from the
@@ -48,13 +55,5 @@ Derivatives derive_kalman(const std::vector<double>& position, double dt, const 
 
 // Zero-phase Butterworth low-pass (forward-backward), in place.
 void butterworth_zero_phase(std::vector<double>* signal, double dt, int order, double cutoff_hz);
-
-// The moving axis's profile from the recorded positions, as thesis section 2-2
-// derives it (FFD with a Butterworth low-pass after each derivative), KUKA units.
-struct ProfileSummary {
-  int axis = 0;
-  double max_abs_v = 0, max_abs_a = 0, max_abs_j = 0;
-};
-ProfileSummary summarize(const Recording& recording, int axis, const DerivationOptions& options = {});
 
 }  // namespace twin::limiter

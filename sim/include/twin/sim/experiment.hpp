@@ -53,4 +53,9 @@ void validate(const models::RobotDescription& robot, const ExperimentSpec& spec,
               JointVector* start = nullptr, JointVector* target = nullptr);
 ExperimentResult run_experiment(const models::RobotDescription& robot, const ExperimentSpec& spec);
 
+// "A1,A2" -> {0, 1}; throws std::invalid_argument naming `option` and the bad entry.
+std::vector<int> parse_joints(const std::string& text, const std::string& option = "--joint");
+// "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
+std::vector<std::string> split_text(const std::string& text, char separator);
+
 }  // namespace twin::sim
