@@ -14,6 +14,7 @@ add_library(twin_renders
 target_include_directories(twin_renders PUBLIC include PRIVATE ${OSMESA_INCLUDE_DIR})
 target_link_libraries(twin_renders PUBLIC twin_models PRIVATE ${OSMESA_LIBRARY} PNG::PNG Threads::Threads)
 # render_job.hpp: recordings and the thesis's poses as pictures, for `twin render` and the demo.
+find_package(nlohmann_json REQUIRED)
 target_link_libraries(twin_renders PUBLIC nlohmann_json::nlohmann_json PRIVATE twin_sim twin_limiter)
 
 twin_add_test(render_test tests/render_test.cpp)

@@ -440,7 +440,7 @@ nlohmann::json run_tune(const TuneOptions& o, const TuneHooks& hooks) {
   ShardRun s(o, hooks);
   parse_shard(o.shard, &s.shard, &s.shards);
   if (o.jobs < 1) throw std::invalid_argument("--jobs: expected >= 1");
-  s.base.planner = "safe-brake";
+  s.base.planner = ClosedLoopSpec().planner;  // safe-brake: the planner the envelope is for
   validate(s.base);
   s.sweep = make_sweep(o, hooks, &s.datasets);
   for (const auto& [axis, d] : s.datasets) s.axes.push_back(axis);
