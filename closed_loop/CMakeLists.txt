@@ -20,11 +20,16 @@ add_library(twin_campaigns
   src/robustness.cpp
   src/model_store.cpp
   src/learning.cpp
-  src/run_report.cpp)
+  src/run_report.cpp
+  src/tune.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
-target_link_libraries(twin_campaigns PUBLIC twin_closed_loop nlohmann_json::nlohmann_json PRIVATE Threads::Threads)
+# The (alpha, gamma) sweep (tune.hpp) plots its front.
+target_link_libraries(twin_campaigns PUBLIC twin_closed_loop nlohmann_json::nlohmann_json PRIVATE Threads::Threads twin_plots)
 
 if(KR210_TWIN_BUILD_TESTS)
 twin_add_test(truth_separation_test tests/truth_separation_test.cpp)
 target_link_libraries(truth_separation_test PRIVATE twin_campaigns)
+
+twin_add_test(tune_rows_test tests/tune_rows_test.cpp)
+target_link_libraries(tune_rows_test PRIVATE twin_campaigns)
 endif()
