@@ -27,6 +27,14 @@ d = '$dir/report'; html = open(os.path.join(d, 'index.html')).read()
 links = re.findall(r'(?:src|href)=\"([^\"]+)\"', html)
 missing = [l for l in links if not os.path.isfile(os.path.join(d, l))]
 assert len(links) > 30 and not missing, (len(links), missing)"
+check "demo: the report says how it was made (command, commit, date)" python3 -c "
+import re; h = open('$dir/report/index.html').read()
+assert 'twin demo --out' in h and re.search(r'20[0-9][0-9]-[0-9][0-9]-[0-9][0-9] [0-9:]+ UTC', h), 'no command or date'"
+check "demo: the absolute times beside the ratio, the measured final error beside the command's" python3 -c "
+h = open('$dir/report/index.html').read(); assert ' s against ' in h and 'measured at rest' in h and \"the last command's\" in h"
+check "demo: every pose still captioned with its joint values" python3 -c "
+import re; h = open('$dir/report/index.html').read()
+assert len(re.findall(r'figcaption>A[1-6E] [a-z0-9]+: A1 [-0-9.]+ A2', h)) == 28 or len(re.findall(r'figcaption>[AE][1-6] [a-z0-9]+: A1 ', h)) == 28"
 check "demo: an MP4" test -s "$dir/report/motion.mp4"
 check "demo: a still of every thesis pose" test "$(ls "$dir/report/poses" | grep -c '\.png$')" -eq 28
 check "demo: the plots" test "$(ls "$dir/report/plots" | grep -c '\.png$')" -ge 5

@@ -4,7 +4,7 @@ find_package(Threads REQUIRED)
 
 add_executable(twin main.cpp record.cpp bench.cpp model.cpp learn.cpp plan.cpp rsi_endpoints.cpp import.cpp render.cpp plot.cpp demo.cpp tune.cpp robustness.cpp)
 target_compile_definitions(twin PRIVATE TWIN_VERSION="${PROJECT_VERSION}")
-target_link_libraries(twin PRIVATE twin_benchmarks twin_campaigns twin_closed_loop twin_renders twin_rsi_import twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
+target_link_libraries(twin PRIVATE twin_demo twin_benchmarks twin_campaigns twin_closed_loop twin_renders twin_rsi_import twin_rsi twin_sim twin_planner twin_limiter twin_models CLI11::CLI11
   nlohmann_json::nlohmann_json Threads::Threads)
 
 # The commit the program was built from, for the demo's report (stamped on every

@@ -119,7 +119,7 @@ closed_loop::CampaignOptions campaign_options(const PlanGridOptions& o) {
   campaign.planners.clear();
   for (const std::string& planner : split_text(o.planners, ',')) campaign.planners.push_back(parse_planner(planner, "--planners"));
   campaign.q2s.clear();
-  for (const std::string& q : split_text(o.q2, ',')) campaign.q2s.push_back(std::stod(q));
+  for (const std::string& q : split_text(o.q2, ',')) campaign.q2s.push_back(sim::parse_number("--q2", q));
   campaign.split = closed_loop::parse_split(o.split);
   campaign.axes = parse_joints(o.joints);
   campaign.seeds = o.seeds;
@@ -148,28 +148,7 @@ void register_plan_grid(CLI::App& app) {
   add_plan_grid_options(cmd, o);
   cmd->callback([o] {
     guarded("plan-grid", [&] {
-      const closed_loop::CampaignOptions campaign = campaign_options(*o);
-      const models::RobotDescription robot = models::load_default_robot();
-      std::vector<closed_loop::CampaignRun> runs = closed_loop::campaign_runs(robot, campaign);
-      // Options, then the models (once, not in every worker): training them is a step of plan-grid's.
-      for (PlannerKind planner : campaign.planners) {
-        ClosedLoopSpec spec = o->spec;
-        spec.planner = planner;
-        validate(spec);
-      }
-      for (PlannerKind planner : campaign.planners) {
-        ClosedLoopSpec spec = o->spec;
-        spec.planner = planner;
-        spec.motion.joints = campaign.axes;
-        closed_loop::prepare_models(spec);
-      }
-      RunProgress progress;
-      closed_loop::run_campaign(robot, campaign, &runs, &progress);
-      std::fprintf(stderr, "\n");
-      for (const closed_loop::CampaignRun& r : runs)
-        if (!r.error.empty())
-          throw std::runtime_error(std::string(to_string(r.planner)) + " " + r.axes_label() + " " + r.pose + ": " + r.error);
-      const nlohmann::json summary = closed_loop::write_campaign_report(o->out, campaign, runs, o->split);
+      const nlohmann::json summary = closed_loop::run_plan_grid(campaign_options(*o), o->out, o->split);
       if (o->json) std::cout << summary.dump() << std::endl;
       else print_plan_grid(summary, o->out);
     });

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <map>
 
+#include "twin/closed_loop/model_store.hpp"
 #include "twin/limiter/recording.hpp"
+#include "twin/models/robot.hpp"
 #include "twin/sim/experiment.hpp"
 
 namespace twin::closed_loop {
@@ -186,6 +188,28 @@ json write_campaign_report(const std::string& out, const CampaignOptions& campai
   }
   limiter::write_file_atomically(out + "/tables.md", md);
   return summary;
+}
+
+json run_plan_grid(const CampaignOptions& campaign, const std::string& out, const std::string& split_label) {
+  const models::RobotDescription robot = models::load_default_robot();
+  std::vector<CampaignRun> runs = campaign_runs(robot, campaign);
+  // Every planner's options first, then the models (once, not in every worker).
+  std::vector<app::ClosedLoopSpec> specs;
+  for (app::PlannerKind planner : campaign.planners) {
+    app::ClosedLoopSpec& spec = specs.emplace_back(campaign.spec);
+    spec.planner = planner;
+    spec.motion.joints = campaign.axes;
+    app::validate(spec);
+  }
+  for (const app::ClosedLoopSpec& spec : specs) prepare_models(spec);
+  RunProgress progress;
+  run_campaign(robot, campaign, &runs, &progress);
+  std::fprintf(stderr, "\n");
+  for (const CampaignRun& r : runs)
+    if (!r.error.empty())
+      throw std::runtime_error(std::string(app::to_string(r.planner)) + " " + r.axes_label() + " " + r.pose + ": " +
+                               r.error);
+  return write_campaign_report(out, campaign, runs, split_label);
 }
 
 }  // namespace twin::closed_loop

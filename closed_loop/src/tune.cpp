@@ -31,26 +31,13 @@ std::string number(double value) {
   return buf;
 }
 
-double parse_number(const std::string& option, const std::string& text) {
-  size_t used = 0;
-  double value = NAN;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value))
-    throw std::invalid_argument(option + ": expected a number, got \"" + text + "\"");
-  return value;
-}
-
 // "0,0.1,0.2" or "START:STOP:STEP" (STOP included), each >= 0.
 std::vector<double> parse_values(const std::string& option, const std::string& text) {
   std::vector<double> out;
   const std::vector<std::string> range = sim::split_text(text, ':');
   if (range.size() == 3) {
-    const double start = parse_number(option, range[0]), stop = parse_number(option, range[1]),
-                 step = parse_number(option, range[2]);
+    const double start = sim::parse_number(option, range[0]), stop = sim::parse_number(option, range[1]),
+                 step = sim::parse_number(option, range[2]);
     if (!(step > 0) || stop < start)
       throw std::invalid_argument(option + ": expected START:STOP:STEP with STEP > 0 and STOP >= START, got \"" + text + "\"");
     const long count = static_cast<long>(std::floor((stop - start) / step + 1e-9)) + 1;
@@ -58,7 +45,7 @@ std::vector<double> parse_values(const std::string& option, const std::string& t
     // Rounded to 12 digits so that 0.1 + 2 * 0.1 prints as 0.3.
     for (long k = 0; k < count; ++k) out.push_back(std::round((start + k * step) * 1e12) / 1e12);
   } else if (range.size() == 1) {
-    for (const std::string& item : sim::split_text(text, ',')) out.push_back(parse_number(option, item));
+    for (const std::string& item : sim::split_text(text, ',')) out.push_back(sim::parse_number(option, item));
   } else {
     throw std::invalid_argument(option + ": expected a list (0,0.1) or START:STOP:STEP, got \"" + text + "\"");
   }

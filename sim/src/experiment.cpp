@@ -194,6 +194,19 @@ RecordedExperiment record_experiment(const models::RobotDescription& robot, cons
   return out;
 }
 
+double parse_number(const std::string& option, const std::string& text) {
+  size_t used = 0;
+  double value = NAN;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(value))
+    throw std::invalid_argument(option + ": expected a number, got \"" + text + "\"");
+  return value;
+}
+
 std::vector<std::string> split_text(const std::string& text, char separator) {
   std::vector<std::string> out;
   std::stringstream in(text);

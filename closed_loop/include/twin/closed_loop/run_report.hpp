@@ -33,4 +33,9 @@ void write_run_recording(const std::string& path, const app::ClosedLoopResult& r
 nlohmann::json write_campaign_report(const std::string& out, const CampaignOptions& campaign,
                                      const std::vector<CampaignRun>& runs, const std::string& split_label);
 
+// `twin plan-grid`: checks every planner's options, makes the models current
+// (training them is a step of the campaign's), runs the campaign with progress on
+// stderr and writes its report. Throws naming the first run that failed.
+nlohmann::json run_plan_grid(const CampaignOptions& campaign, const std::string& out, const std::string& split_label);
+
 }  // namespace twin::closed_loop

@@ -66,6 +66,8 @@ RecordedExperiment record_experiment(const models::RobotDescription& robot, cons
 
 // "A1,A2" -> {0, 1}; throws std::invalid_argument naming `option` and the bad entry.
 std::vector<int> parse_joints(const std::string& text, const std::string& option = "--joint");
+// A finite number, the whole of `text`; throws std::invalid_argument naming `option`.
+double parse_number(const std::string& option, const std::string& text);
 // "a,b," -> {"a", "b", ""}: the fields of a line or list (an empty last one kept).
 std::vector<std::string> split_text(const std::string& text, char separator);
 
