@@ -137,6 +137,21 @@ cp -r "$dir/grid" "$dir/fewer" && rm "$dir/fewer/E1/conf1_076kg.csv"
 refused "plan: a model of other recordings is stale by its dataset hash" "dataset hash.*twin train --data" \
   plan --joint E1 --model "$dir/models" --data "$dir/fewer"
 refused "plan-grid: an unknown planner in the list" "--planners" plan-grid --planners safe-brake,rrt --out "$dir/nopg"
+# A truncated, empty or wrong envelope in a folder the user named: refused in one
+# line naming the file, never retrained over.
+for broken in truncated empty wrong; do
+  rm -rf "$dir/m_$broken" && cp -r "$dir/models" "$dir/m_$broken"
+  envelope="$dir/m_$broken/envelope/E1.json"
+  case $broken in
+    truncated) head -c 200 "$dir/models/envelope/E1.json" > "$envelope" ;;
+    empty) : > "$envelope" ;;
+    wrong) printf '{"format": "something else", "axis": "E1"}\n' > "$envelope" ;;
+  esac
+  cp "$envelope" "$dir/kept_envelope.json"
+  refused "plan --model: a $broken envelope is refused" "E1.json" plan --joint E1 --model "$dir/m_$broken" --data "$dir/grid"
+  check "plan --model: the $broken envelope is left as it was" cmp -s "$envelope" "$dir/kept_envelope.json"
+done
+refused "an unknown command" "unknown command \"frobnicate\"" frobnicate
 
 # plan --trace: every moving axis of a synchronized motion, the first under the
 # columns plots/trace.gp draws (the models from data/models, the models fixture).

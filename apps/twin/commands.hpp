@@ -4,16 +4,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <chrono>
-#include <functional>
 #include <string>
 #include <vector>
 
-#include "twin/limiter/bounds_predictor.hpp"
-#include "twin/limiter/dataset.hpp"
-#include "twin/limiter/derivation.hpp"
-#include "twin/limiter/envelope.hpp"
-#include "twin/limiter/training.hpp"
 #include "twin/closed_loop/campaign.hpp"
 #include "twin/closed_loop/learning.hpp"
 #include "twin/closed_loop/model_store.hpp"
@@ -40,7 +33,6 @@ void register_plan_grid(CLI::App& app);
 void register_rsi_endpoints(CLI::App& app);  // serve, drive
 void register_import(CLI::App& app);
 void register_render(CLI::App& app);  // off-screen frames, MP4, pose stills
-
 void register_plot(CLI::App& app);    // plot (gnuplot figures), peaks
 void register_tune(CLI::App& app);    // tune: (alpha, gamma) sweeps, shards and their merge
 
@@ -74,10 +66,6 @@ void guarded(const char* command, F&& body) {
 }
 
 using sim::parse_joints;  // "A1,A2" -> {0, 1}
-// Runs body(k) for k in [0, count) on `jobs` threads (body must not throw),
-// counting each finished one on stderr as "\r<label>done/total runs  N s".
-using closed_loop::RunProgress;
-using closed_loop::run_parallel;
 using sim::split_text;  // "a,b," -> {"a", "b", ""}
 
 // The options `twin record` and later motion commands share.
@@ -101,8 +89,6 @@ void finish_motion_options(MotionOptions* options);
 // Limiter share (closed_loop/model_store.hpp); learn.cpp registers them.
 using closed_loop::LearningOptions;
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
-using closed_loop::write_predictions;
-using closed_loop::kuka_pose;
 using closed_loop::write_trace;
 using closed_loop::write_run_recording;
 using closed_loop::closed_loop_json;

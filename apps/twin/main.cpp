@@ -11,6 +11,29 @@
 #include "commands.hpp"
 #include "twin/models/robot.hpp"
 
+namespace twin::app {
+namespace {
+// What a command reports back to main, and how errors are shown.
+int g_exit_code = 0;
+bool g_json_errors = false;
+std::string g_command_line;
+}  // namespace
+
+int exit_code() { return g_exit_code; }
+void set_exit_code(int code) { g_exit_code = code; }
+void set_json_errors(bool on) { g_json_errors = on; }
+void set_command_line(int argc, char** argv) {
+  g_command_line = "twin";
+  for (int i = 1; i < argc; ++i) g_command_line += std::string(" ") + argv[i];
+}
+const std::string& command_line() { return g_command_line; }
+void report_error(const std::string& command, const std::string& message) {
+  std::fprintf(stderr, "%s: %s\n", command.c_str(), message.c_str());
+  if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;
+}
+
+}  // namespace twin::app
+
 namespace {
 
 // Edits (insert, delete, replace) from a to b.

@@ -1,13 +1,7 @@
 // twin record, twin record-grid.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
-#include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "commands.hpp"
@@ -16,32 +10,6 @@
 #include "twin/sim/truth.hpp"
 
 namespace twin::app {
-namespace fs = std::filesystem;
-
-namespace {
-int g_exit_code = 0;
-}  // namespace
-
-int exit_code() { return g_exit_code; }
-void set_exit_code(int code) { g_exit_code = code; }
-
-namespace {
-bool g_json_errors = false;
-}
-void set_json_errors(bool on) { g_json_errors = on; }
-
-namespace {
-std::string g_command_line;
-}
-void set_command_line(int argc, char** argv) {
-  g_command_line = "twin";
-  for (int i = 1; i < argc; ++i) g_command_line += std::string(" ") + argv[i];
-}
-const std::string& command_line() { return g_command_line; }
-void report_error(const std::string& command, const std::string& message) {
-  std::fprintf(stderr, "%s: %s\n", command.c_str(), message.c_str());
-  if (g_json_errors) std::cout << nlohmann::json{{"command", command}, {"error", message}}.dump() << std::endl;
-}
 
 void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
   cmd->add_option("--joint", o->joints, "moving axes: A1..A6, E1, or a list like A1,A2 (synchronized)")

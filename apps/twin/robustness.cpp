@@ -10,6 +10,19 @@
 #include "twin/plots/plots.hpp"
 
 namespace twin::app {
+namespace {
+
+void print_robustness(const closed_loop::RobustnessSummary& s, const std::string& out) {
+  const closed_loop::CampaignStats& st = s.stats;
+  std::printf("robustness: %zu cells at spread %g: %zu of %zu runs reached, %zu controlled stops; time ratio mean "
+              "%.4f max %.4f; worst executed limit ratio %.4f\n",
+              s.cells.size(), s.spread, st.reached, st.runs, st.stops, st.time_ratio_mean, st.time_ratio_max,
+              st.worst_limit_ratio);
+  std::printf("  wall time: recording %.1f s, training %.1f s, planning %.1f s; %s/cells.csv and runs.csv\n",
+              s.record_s, s.train_s, s.plan_s, out.c_str());
+}
+
+}  // namespace
 
 void register_robustness(CLI::App& app) {
   auto* cmd = app.add_subcommand("robustness", "random cells unlike our model: record, train with the nominal model, "
@@ -29,8 +42,7 @@ void register_robustness(CLI::App& app) {
   cmd->add_option("--splits", o->splits, "motions per cell: test, offgrid, sync, all (a list)")->capture_default_str();
   cmd->add_option("--jobs", o->sweep.jobs, "parallel workers")->capture_default_str();
   cmd->add_option("--shard", o->shard, "run the cells k with k % n == i (i/n)")->capture_default_str();
-  cmd->add_option("--margin", o->sweep.spec.margin, kMarginHelp)
-      ->capture_default_str();
+  cmd->add_option("--margin", o->sweep.spec.margin, kMarginHelp)->capture_default_str();
   cmd->add_option("--merge", o->merge, "shards' folders, merged into --out")->expected(1, -1);
   cmd->add_option("--out", o->sweep.out, "output folder (cells.csv, runs.csv, cell_NNN/)")->required();
   cmd->add_flag("--no-plot", o->no_plot, "no robustness.png (stops and time ratio per cell against spread)");
@@ -47,30 +59,9 @@ void register_robustness(CLI::App& app) {
         closed_loop::parse_shard(o->shard, &o->sweep.shard_index, &o->sweep.shard_count);
         s = closed_loop::run_robustness(o->sweep);
       }
-      if (!o->no_plot) {
-        plots::PlotRequest plot;
-        plot.kind = "robustness";
-        plot.in = o->sweep.out + "/cells.csv";
-        plot.out = o->sweep.out + "/robustness.png";
-        draw_plot(plot);
-      }
-      const closed_loop::CampaignStats& st = s.stats;
-      if (o->json) {
-        std::cout << nlohmann::json{{"cells", s.cells.size()}, {"spread", s.spread}, {"runs", st.runs},
-                                    {"reached", st.reached}, {"stops", st.stops},
-                                    {"time_ratio_mean", st.time_ratio_mean}, {"time_ratio_max", st.time_ratio_max},
-                                    {"worst_limit_ratio", st.worst_limit_ratio}, {"record_s", s.record_s},
-                                    {"train_s", s.train_s}, {"plan_s", s.plan_s}, {"out", o->sweep.out}}
-                         .dump()
-                  << std::endl;
-        return;
-      }
-      std::printf("robustness: %zu cells at spread %g: %zu of %zu runs reached, %zu controlled stops; time ratio mean "
-                  "%.4f max %.4f; worst executed limit ratio %.4f\n",
-                  s.cells.size(), s.spread, st.reached, st.runs, st.stops, st.time_ratio_mean, st.time_ratio_max,
-                  st.worst_limit_ratio);
-      std::printf("  wall time: recording %.1f s, training %.1f s, planning %.1f s; %s/cells.csv and runs.csv\n",
-                  s.record_s, s.train_s, s.plan_s, o->sweep.out.c_str());
+      if (!o->no_plot) closed_loop::plot_robustness(o->sweep.out);
+      if (o->json) return void(std::cout << to_json(s, o->sweep.out).dump() << std::endl);
+      print_robustness(s, o->sweep.out);
     });
   });
 }

@@ -16,6 +16,7 @@
 #include "twin/limiter/recording.hpp"
 #include "twin/sim/cell.hpp"
 #include "twin/sim/truth.hpp"
+#include "twin/plots/plots.hpp"
 
 namespace twin::closed_loop {
 namespace fs = std::filesystem;
@@ -251,6 +252,30 @@ RobustnessSummary merge_robustness(const std::vector<std::string>& dirs, const s
   }
   if (cells.empty()) throw std::invalid_argument("--merge: no finished cell in the folders given");
   return write_summary(cells, spread, out);
+}
+
+nlohmann::json to_json(const RobustnessSummary& s, const std::string& out) {
+  const CampaignStats& st = s.stats;
+  return {{"cells", s.cells.size()},
+          {"spread", s.spread},
+          {"runs", st.runs},
+          {"reached", st.reached},
+          {"stops", st.stops},
+          {"time_ratio_mean", st.time_ratio_mean},
+          {"time_ratio_max", st.time_ratio_max},
+          {"worst_limit_ratio", st.worst_limit_ratio},
+          {"record_s", s.record_s},
+          {"train_s", s.train_s},
+          {"plan_s", s.plan_s},
+          {"out", out}};
+}
+
+void plot_robustness(const std::string& out) {
+  plots::PlotRequest plot;
+  plot.kind = "robustness";
+  plot.in = out + "/cells.csv";
+  plot.out = out + "/robustness.png";
+  plots::draw_plot(plot);
 }
 
 }  // namespace twin::closed_loop

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "twin/closed_loop/campaign.hpp"
 
 namespace twin::closed_loop {
@@ -51,5 +53,10 @@ RobustnessSummary run_robustness(const RobustnessOptions& options);
 // same spread), cells.csv and runs.csv over them in cell order, exactly as one
 // unsharded sweep writes them. Throws naming a folder or cell in conflict.
 RobustnessSummary merge_robustness(const std::vector<std::string>& dirs, const std::string& out);
+
+// The summary line of `twin robustness --json`.
+nlohmann::json to_json(const RobustnessSummary& summary, const std::string& out);
+// out/robustness.png from out/cells.csv: stops and time ratio per cell against spread.
+void plot_robustness(const std::string& out);
 
 }  // namespace twin::closed_loop
