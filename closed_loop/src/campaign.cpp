@@ -100,11 +100,12 @@ std::vector<GridJob> grid_jobs(const std::string& dir, const std::vector<int>& j
   return jobs;
 }
 
-void progress_bar(size_t done, size_t total, double seconds) {
+// "<what> [####    ] 21/34 recordings  3 s", rewritten in place on stderr.
+void progress_bar(const std::string& what, size_t done, size_t total, double seconds) {
   const int width = 30;
   const int filled = total ? static_cast<int>(width * done / total) : width;
-  std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  %.0f s", filled, "##############################", width - filled, "",
-               done, total, seconds);
+  std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu recordings  %.0f s", what.c_str(), filled,
+               "##############################", width - filled, "", done, total, seconds);
   std::fflush(stderr);
 }
 
@@ -137,6 +138,10 @@ GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, 
                  stale, dir.c_str(), truth_spec.key.c_str());
   // All there (the cache of an earlier run): nothing to do, nothing to show.
   if (std::all_of(done_already.begin(), done_already.end(), [](char d) { return d != 0; })) return {jobs.size(), 0, 0.0};
+  std::string what = std::string("recording ") + (kind == GridKind::kThesis ? "the thesis grid" : "the extended set") +
+                     " of";
+  for (int axis : joints) what += std::string(" ") + models::axis_name(axis);
+  what += " under " + truth_spec.key + " into " + dir;
   std::atomic<size_t> next{0}, done{0}, recorded{0};
   std::mutex report;
   std::string first_error;
@@ -157,7 +162,7 @@ GridSummary record_grid(const std::string& dir, const std::vector<int>& joints, 
         }
       }
       std::lock_guard<std::mutex> lock(report);
-      progress_bar(++done, jobs.size(), elapsed());
+      progress_bar(what, ++done, jobs.size(), elapsed());
     }
   };
   std::vector<std::thread> threads;

@@ -1,6 +1,7 @@
 #include "twin/closed_loop/model_store.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -230,9 +231,16 @@ struct ClosedLoopModels {
     one.joints = models::axis_name(axis);
     return limiter::build_dataset(record ? one.data_dirs() : one.recorded_data_dirs(), axis, one.dataset_options());
   }
+  // Says so on stderr first: a fit takes seconds per axis, minutes on a loaded machine.
   void train(const limiter::Dataset& d) const {
+    std::fprintf(stderr, "twin: training the %s of %s on %zu recordings into %s ...\n",
+                 envelope ? "envelope" : "xgb_conservative model", models::axis_name(d.axis), d.motions.size(),
+                 learning.model.c_str());
+    const auto t0 = std::chrono::steady_clock::now();
     if (envelope) learning.save_envelope(d);
     else learning.train_and_save(limiter::ModelKind::kXgbConservative, d, nullptr);
+    std::fprintf(stderr, "twin: ... %s done in %.1f s\n", models::axis_name(d.axis),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
 };
 

@@ -129,6 +129,15 @@ Renderer::Renderer(const models::RobotDescription& robot, const models::Payload&
   m->vis.global.offheight = options.height;
   m->vis.quality.offsamples = options.samples;
   m->vis.quality.shadowsize = 1024;
+  if (options.camera == CameraPreset::kTop) {
+    // From straight above, the headlight and the sun both fall on the floor and the
+    // robot's upper faces head-on: at the side cameras' strength they wash out to
+    // white. A weaker headlight keeps the floor's checks and the links' shading.
+    for (int k = 0; k < 3; ++k) {
+      m->vis.headlight.ambient[k] = 0.2f;
+      m->vis.headlight.diffuse[k] = 0.25f;
+    }
+  }
   model_.reset(compiled.release());
   data_.reset(mj_makeData(m));
   if (!data_) throw std::runtime_error("render: mj_makeData failed");
