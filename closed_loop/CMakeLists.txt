@@ -5,9 +5,20 @@ find_package(Threads REQUIRED)
 # endpoints: a planner streaming into the twin over RSI mode (closed_loop.hpp), the
 # model store it plans from, the fake robot behind the RSI protocol (fake_robot.hpp)
 # and the RSI sensor client (sensor_client.hpp).
-add_library(twin_closed_loop src/closed_loop.cpp src/sensor_client.cpp src/fake_robot.cpp)
+# The sensor client apart (twin_sensor_client): the streaming planner, its bounds
+# and the RSI client loop. It links no twin (sim): a client on a real cell needs
+# none; the sim's headers it uses only for the motion's plain types.
+add_library(twin_sensor_client src/streaming_planner.cpp src/sensor_client.cpp)
+target_include_directories(twin_sensor_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(twin_sensor_client PUBLIC twin_planner twin_thesis_planners twin_limiter twin_rsi
+  nlohmann_json::nlohmann_json)
+twin_install(twin_sensor_client sensor_client sensor_client NO_HEADERS)
+install(FILES include/twin/closed_loop/closed_loop.hpp include/twin/closed_loop/sensor_client.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/twin/closed_loop)
+add_library(twin_closed_loop src/closed_loop.cpp src/fake_robot.cpp)
 target_include_directories(twin_closed_loop PUBLIC include)
-target_link_libraries(twin_closed_loop PUBLIC twin_sim twin_planner twin_thesis_planners twin_limiter twin_rsi
+target_link_libraries(twin_closed_loop PUBLIC twin_sensor_client twin_sim twin_planner twin_limiter twin_rsi
   nlohmann_json::nlohmann_json PRIVATE Threads::Threads)
 
 # Campaigns over the closed loop: the grid recorded under a truth, a planner over
@@ -29,6 +40,9 @@ target_link_libraries(twin_campaigns PUBLIC twin_closed_loop nlohmann_json::nloh
 if(KR210_TWIN_BUILD_TESTS)
 twin_add_test(truth_separation_test tests/truth_separation_test.cpp)
 target_link_libraries(truth_separation_test PRIVATE twin_campaigns)
+
+twin_add_test(sensor_client_test tests/sensor_client_test.cpp)
+target_link_libraries(sensor_client_test PRIVATE twin_sensor_client)
 
 twin_add_test(tune_rows_test tests/tune_rows_test.cpp)
 target_link_libraries(tune_rows_test PRIVATE twin_campaigns)

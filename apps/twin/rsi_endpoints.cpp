@@ -101,7 +101,10 @@ void register_drive(CLI::App& app) {
     guarded("drive", [&] {
       finish_motion_options(&o->motion);
       o->run.spec.motion = o->motion.spec;
-      o->run.check(models::load_default_robot());
+      const models::RobotDescription robot = models::load_default_robot();
+      validate(o->run.spec, robot);
+      o->run.plan_motion = [robot](const ClosedLoopSpec& spec) { return twin_motion(robot, spec); };
+      o->run.check();
       closed_loop::require_models(o->run.spec);
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;

@@ -37,11 +37,7 @@ const double kCycle = sim::TwinOptions().cycle;
 // The recorded 100 % profile of the motion, per cycle, SI: position and FFD
 // derivatives (thesis section 2-2) of what the twin measured under the
 // controller's own PTP.
-struct Profile {
-  std::vector<planner::State> states;
-};
-
-Profile record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
+std::vector<planner::State> record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
                        const std::string& truth_spec, const sim::JointVector& start, const sim::JointVector& target) {
   const models::Payload payload = models::barbell_payload(motion.payload_kg, motion.disc_offset_m);
   sim::Truth truth(sim::parse_truth(truth_spec), robot, payload);
@@ -51,150 +47,18 @@ Profile record_profile(const models::RobotDescription& robot, const sim::Experim
   program.rest_cycles = 0;
   const sim::ProgramResult run = controller.run(start, {target}, program);
   if (!run.ok()) throw std::runtime_error("controller PTP failed: " + run.error);
-  Profile p;
-  std::vector<double> q(run.measured.size() + 1);
-  p.states.resize(q.size());
+  std::vector<planner::State> p(run.measured.size() + 1);
+  std::vector<double> q(p.size());
   for (int i = 0; i < kAxes; ++i) {
     q[0] = start[i];
     for (size_t k = 0; k < run.measured.size(); ++k) q[k + 1] = run.measured[k][i];
     const limiter::Derivatives d = limiter::derive(q, twin.options().cycle);
-    for (size_t k = 0; k < q.size(); ++k) p.states[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
+    for (size_t k = 0; k < q.size(); ++k) p[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
   }
   return p;
 }
 
-// The recorded profile's next sample, as it comes (oracle).
-class OracleBounds final : public planner::BoundsSource {
- public:
-  explicit OracleBounds(const Profile& p) : profile_(p) {}
-  limiter::Status next_bounds(const planner::State&, int steps_ahead, planner::Bounds* out) override {
-    const size_t k = std::min(profile_.states.size() - 1, next_ + steps_ahead);
-    if (steps_ahead == 0) ++next_;
-    for (int i = 0; i < kAxes; ++i) (*out)[i] = {profile_.states[k][i].v, profile_.states[k][i].a, profile_.states[k][i].j};
-    return limiter::Status::kOk;
-  }
-
- private:
-  const Profile& profile_;
-  size_t next_ = 1;
-};
-
-// A learned next-sample model per moving axis, fed with the recorded profile's
-// state (artificial) or the planner's own (real).
-class PredictedBounds final : public planner::BoundsSource {
- public:
-  PredictedBounds(std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models,
-                  std::array<limiter::MotionContext, kAxes> contexts, const Profile* recorded)
-      : models_(std::move(models)), contexts_(contexts), recorded_(recorded) {}
-
-  limiter::Status next_bounds(const planner::State& state, int steps_ahead, planner::Bounds* out) override {
-    const size_t k = next_;
-    if (steps_ahead == 0) ++next_;
-    const planner::State& x =
-        recorded_ ? recorded_->states[std::min(k - 1, recorded_->states.size() - 1)] : state;
-    for (int i = 0; i < kAxes; ++i) {
-      (*out)[i] = {};
-      if (!models_[i]) continue;
-      const double scale = models::kuka_per_si(i);
-      // The jerk one cycle earlier: the recorded one, or the planner's last command.
-      const double j_previous = recorded_ ? recorded_->states[k >= 2 ? std::min(k - 2, recorded_->states.size() - 1) : 0][i].j
-                                          : previous_j_[i];
-      const limiter::AxisState s{models::to_kuka(i, x[i].q), x[i].v * scale, x[i].a * scale, x[i].j * scale,
-                                 j_previous * scale};
-      limiter::FeatureVector f;
-      limiter::make_features(contexts_[i], models_[i]->info().payload_transform, s, &f);
-      limiter::Bounds b;
-      if (const limiter::Status st = models_[i]->predict(f, &b); st != limiter::Status::kOk) return st;
-      (*out)[i] = {b.value[0] / scale, b.value[1] / scale, b.value[2] / scale};
-      if (steps_ahead == 0) previous_j_[i] = x[i].j;
-    }
-    return limiter::Status::kOk;
-  }
-
- private:
-  std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models_;
-  std::array<limiter::MotionContext, kAxes> contexts_;
-  const Profile* recorded_;
-  size_t next_ = 1;
-  std::array<double, kAxes> previous_j_{};
-};
-
-
-std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
-  if (spec.planner == PlannerKind::kSafeBrake) {
-    planner::SafeBrakeOptions o;
-    o.margin = spec.margin;
-    std::string why;
-    if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
-    return std::make_unique<planner::SafeBrakePlanner>(o);
-  }
-  planner::ThesisOptions thesis;
-  if (spec.q2 > 0) thesis.q2 = spec.q2;
-  std::string why;
-  if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2: " + why);
-  if (spec.planner == PlannerKind::kThesisOneStep) return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
-  return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
-}
-
-constexpr std::pair<PlannerKind, const char*> kPlanners[] = {{PlannerKind::kSafeBrake, "safe-brake"},
-                                                             {PlannerKind::kThesisOneStep, "thesis-one-step"},
-                                                             {PlannerKind::kThesisHorizon, "thesis-horizon"}};
-constexpr std::pair<BoundsKind, const char*> kBounds[] = {
-    {BoundsKind::kOracle, "oracle"}, {BoundsKind::kArtificial, "artificial"}, {BoundsKind::kReal, "real"}};
-
-// One table per option: its text, the error that lists every value, the name back.
-template <typename Kind, size_t N>
-Kind parse_kind(const std::pair<Kind, const char*> (&table)[N], const std::string& text, const std::string& option) {
-  std::string valid;
-  for (size_t k = 0; k < N; ++k) {
-    if (text == table[k].second) return table[k].first;
-    valid += std::string(k == 0 ? "" : k + 1 == N ? " or " : ", ") + table[k].second;
-  }
-  throw std::invalid_argument(option + ": expected " + valid + ", got \"" + text + "\"");
-}
-template <typename Kind, size_t N>
-const char* kind_name(const std::pair<Kind, const char*> (&table)[N], Kind kind) {
-  for (const auto& [k, name] : table)
-    if (k == kind) return name;
-  return "?";
-}
-
 }  // namespace
-
-nlohmann::json kuka_pose(const JointVector& q) {
-  nlohmann::json j;
-  for (int i = 0; i < kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
-  return j;
-}
-
-PlannerKind parse_planner(const std::string& text, const std::string& option) {
-  return parse_kind(kPlanners, text, option);
-}
-BoundsKind parse_bounds(const std::string& text, const std::string& option) { return parse_kind(kBounds, text, option); }
-const char* to_string(PlannerKind planner) { return kind_name(kPlanners, planner); }
-const char* to_string(BoundsKind bounds) { return kind_name(kBounds, bounds); }
-
-Percentiles percentiles(std::vector<double> x) {
-  if (x.empty()) return {};
-  std::sort(x.begin(), x.end());
-  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
-  return {at(0.5), at(0.99), x.back()};
-}
-
-double wire_value(double kuka) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.6f", kuka);
-  return std::strtod(text, nullptr);
-}
-
-JointVector wire_correction(const JointVector& start, const JointVector& command) {
-  JointVector correction;
-  for (int i = 0; i < kAxes; ++i) {
-    const double value = wire_value(models::to_kuka(i, command[i]) - models::to_kuka(i, start[i]));
-    correction[i] = models::from_kuka(i, models::to_kuka(i, start[i]) + value) - start[i];
-  }
-  return correction;
-}
 
 void validate(const ClosedLoopSpec& spec) {
   const sim::TruthSpec truth = sim::parse_truth(spec.truth);
@@ -235,89 +99,25 @@ void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot)
   validate_motion(robot, spec.motion, &start, &target);
 }
 
-struct StreamingPlanner::Parts {
-  Profile recorded;
-  // The truth's own Limiter: safe-brake's oracle (--bounds oracle), a yardstick
-  // that knows what no real cell tells.
-  std::unique_ptr<sim::Truth> oracle;
-  std::unique_ptr<limiter::LearnedLimiter> envelope;
-  std::unique_ptr<planner::BoundsSource> source;
-  std::unique_ptr<planner::Planner> plan;
-  planner::InputParameter in;
-  planner::OutputParameter step;
-};
+PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
+  validate(spec);
+  PlannedMotion m;
+  validate_motion(robot, spec.motion, &m.start, &m.target);
+  // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
+  m.ptp_profile = record_profile(robot, spec.motion, spec.truth, m.start, m.target);
+  m.ptp_time = (m.ptp_profile.size() - 1) * kCycle;
+  if (spec.planner == PlannerKind::kSafeBrake && spec.bounds == BoundsKind::kOracle) {
+    // The truth's own Limiter: a yardstick that knows what no real cell tells.
+    auto truth = std::make_shared<sim::Truth>(sim::parse_truth(spec.truth), robot,
+                                              models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m));
+    m.truth_limiter = &truth->limiter();
+    m.owner = truth;
+  }
+  return m;
+}
 
 StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec)
-    : parts_(std::make_unique<Parts>()) {
-  validate(spec);
-  validate_motion(robot, spec.motion, &start_, &target_);
-  Parts& p = *parts_;
-  p.plan = make_planner(spec);
-  const bool ours = spec.planner == PlannerKind::kSafeBrake;
-  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
-  // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
-  p.recorded = record_profile(robot, spec.motion, spec.truth, start_, target_);
-  ptp_time_ = (p.recorded.states.size() - 1) * kCycle;
-  const std::vector<int>& axes = spec.motion.joints;
-  if (ours) {
-    if (spec.bounds == BoundsKind::kOracle) {
-      p.oracle = std::make_unique<sim::Truth>(sim::parse_truth(spec.truth), robot, payload);
-      p.source = std::make_unique<planner::LimiterBounds>(p.oracle->limiter());
-    } else {
-      p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
-      p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
-    }
-  } else if (spec.bounds == BoundsKind::kOracle) {
-    p.source = std::make_unique<OracleBounds>(p.recorded);
-  } else {
-    std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
-    std::array<limiter::MotionContext, kAxes> contexts;
-    for (int axis : axes) {
-      models[axis] = limiter::load_predictor(
-          limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis), axis);
-      limiter::MotionContext& c = contexts[axis];
-      c.axis = axis;
-      c.payload_kg = payload.mass;
-      for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start_[i]);
-      c.start = c.pose_kuka[axis];
-      c.distance = models::to_kuka(axis, target_[axis]) - c.start;
-      c.tool_inertia = payload.thesis_inertia;
-      c.tool_com = payload.com;
-      c.speed = 1;
-    }
-    p.source = std::make_unique<PredictedBounds>(std::move(models), contexts,
-                                                 spec.bounds == BoundsKind::kArtificial ? &p.recorded : nullptr);
-  }
-  p.in.start = start_;
-  p.in.target = target_;
-  for (int axis : axes) p.in.active[axis] = true;
-  for (int i = 0; i < kAxes; ++i) {
-    p.in.current[i].q = start_[i];
-    p.in.max_velocity[i] = robot.axes[i].rated_velocity;
-  }
-  command_ = start_;
-  result_ = p.plan->begin(p.in, *p.source);
-  cycle_us_.reserve(static_cast<size_t>(10 * ptp_time_ / kCycle) + 500);
-}
-
-StreamingPlanner::~StreamingPlanner() = default;
-
-planner::Result StreamingPlanner::step(JointVector* command) {
-  Parts& p = *parts_;
-  if (result_ == planner::Result::kWorking) {
-    const auto t0 = Clock::now();
-    result_ = p.plan->step(p.in, *p.source, &p.step);
-    cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-    ++cycles_;
-    if (result_ == planner::Result::kWorking || result_ == planner::Result::kFinished) {
-      p.in.current = p.step.next;
-      for (int i = 0; i < kAxes; ++i) command_[i] = p.step.next[i].q;
-    }
-    if (result_ == planner::Result::kFinished) finished_at_ = cycles_;
-  }
-  *command = command_;
-  return result_;
-}
+    : StreamingPlanner(robot, spec, twin_motion(robot, spec)) {}
 
 ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
   StreamingPlanner plan(robot, spec);

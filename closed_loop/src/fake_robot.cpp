@@ -231,7 +231,11 @@ ServeSummary run_serve(const ServeOptions& o) {
   return s;
 }
 
-std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, const DriveOptions& drive) {
+std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, DriveOptions drive) {
+  if (!drive.plan_motion) {
+    const models::RobotDescription robot = models::load_default_robot();
+    drive.plan_motion = [robot](const ClosedLoopSpec& spec) { return twin_motion(robot, spec); };
+  }
   std::promise<rsi::Endpoint> listening;
   DriveSummary client;
   std::exception_ptr client_error;

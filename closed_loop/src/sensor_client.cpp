@@ -206,7 +206,7 @@ class DriveSession {
 
  private:
   void build_client() {
-    plan_ = std::make_unique<StreamingPlanner>(robot_, o_.spec);
+    plan_ = std::make_unique<StreamingPlanner>(robot_, o_.spec, o_.plan_motion(o_.spec));
     client_ = std::make_unique<SensorClient>(config_, plan_.get(), o_.client);
   }
   // The robot's <Rob> of this cycle, when `from` sent it: a parsed message, from
@@ -324,8 +324,8 @@ DriveSummary DriveSession::summary() const {
 
 }  // namespace
 
-void DriveOptions::check(const models::RobotDescription& robot) const {
-  validate(spec, robot);
+void DriveOptions::check() const {
+  if (!plan_motion) throw std::invalid_argument("drive: no plan_motion: the client cannot tell where the motion goes");
   if (quit_after < 0) throw std::invalid_argument("--quit-after: expected >= 0 cycles");
   if (!(silence_s > 0 && silence_s <= 3600)) throw std::invalid_argument("--silence: expected 0 < s <= 3600");
   if (!(connect_s > 0 && connect_s <= 86400)) throw std::invalid_argument("--connect-timeout: expected 0 < s <= 86400");
@@ -335,7 +335,7 @@ void DriveOptions::check(const models::RobotDescription& robot) const {
 }
 
 DriveSummary run_drive(DriveOptions options, const std::function<void(const rsi::Endpoint&)>& listening) {
-  options.check(models::load_default_robot());
+  options.check();
   DriveSession session(&options, listening);
   session.run();
   return session.summary();

@@ -13,3 +13,7 @@ target_link_libraries(plan_one_axis PRIVATE kr210_twin::planner)
 # KR210_TWIN_MODELS.
 add_executable(load_shipped_robot load_shipped_robot.cpp)
 target_link_libraries(load_shipped_robot PRIVATE kr210_twin::sim)
+
+# The RSI sensor client, without the twin: a motion from its start and target.
+add_executable(client_without_twin client_without_twin.cpp)
+target_link_libraries(client_without_twin PRIVATE kr210_twin::sensor_client)

@@ -3,7 +3,8 @@
 # Installs the build tree into a temporary prefix, builds tests/consumer against it
 # with find_package(kr210_twin) and runs its programs: plan_one_axis links
 # kr210_twin::planner alone, must plan its motion and must not depend on MuJoCo,
-# Ceres or XGBoost; load_shipped_robot loads the installed models.
+# Ceres or XGBoost; load_shipped_robot loads the installed models;
+# client_without_twin runs the RSI sensor client's planner without the twin.
 set -euo pipefail
 build=$1 consumer=$2 cmake=$3 compiler=$4
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/kr210_twin_consumer.XXXXXX")
@@ -34,4 +35,12 @@ fi
 # The simulation side links too, and finds the installed models where the variable says.
 KR210_TWIN_MODELS=$tmp/prefix/share/kr210_twin "$tmp/build/load_shipped_robot" ||
   { echo "FAIL: load_shipped_robot did not load the installed models"; exit 1; }
+# The sensor client links without the twin (no kr210_twin::sim library in its link),
+# and refuses what only the twin knows.
+if grep -q 'libtwin_sim\.a' "$tmp/build/CMakeFiles/client_without_twin.dir/link.txt"; then
+  echo "FAIL: client_without_twin links the twin (libtwin_sim.a)"
+  exit 1
+fi
+KR210_TWIN_MODELS=$tmp/prefix/share/kr210_twin "$tmp/build/client_without_twin" ||
+  { echo "FAIL: client_without_twin did not refuse oracle bounds and name the missing models"; exit 1; }
 echo "PASS"

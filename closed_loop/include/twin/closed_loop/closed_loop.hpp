@@ -97,33 +97,54 @@ models::JointVector wire_correction(const models::JointVector& start, const mode
 // Throws std::invalid_argument naming the option that is out of range (cheap:
 // before any model is trained or motion recorded).
 void validate(const ClosedLoopSpec& spec);
+// The planner spec names, its options checked (throws naming --margin or --q2).
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec);
 // The same, and the motion: its axes, pose, payload and range (sim::validate),
 // and that it moves at all.
 void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot);
 
+// The motion a planner streams: where it starts and ends, and what only the twin
+// knows of it. On the twin, twin_motion() fills it all; a sensor client on a real
+// cell fills start and target alone (no yardstick: its time ratio is 0; no
+// oracle: --bounds oracle and artificial are refused).
+struct PlannedMotion {
+  models::JointVector start{}, target{};     // SI
+  std::vector<planner::State> ptp_profile;   // the controller's own 100 % PTP, per cycle (FFD derivatives)
+  double ptp_time = 0;                       // s, its duration: the yardstick of time ratios
+  limiter::Limiter* truth_limiter = nullptr;  // the truth's Limiter: safe-brake's oracle bounds
+  std::shared_ptr<void> owner;               // keeps truth_limiter alive
+};
+// On the twin: sim::validate's start and target (refused when the motion has
+// length zero), the PTP recorded under spec.truth, and the truth's Limiter for
+// --bounds oracle. Throws std::invalid_argument naming the option.
+PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
+
 // The planner's side of the loop on its own: builds the bounds source and the
 // planner for spec's motion, then gives one command per cycle (SI, absolute). The
-// in-process loop and the RSI sensor client both run it.
+// in-process loop and the RSI sensor client both run it. Its library
+// (twin_sensor_client) does not link the twin: a client on a real cell needs none.
 class StreamingPlanner {
  public:
-  // Records the controller's PTP of the motion (the yardstick, the oracle's
-  // profile). Throws std::invalid_argument naming a bad option.
+  // The planner on `motion` with the models in spec.model_dir. Throws
+  // std::invalid_argument naming a bad option, or bounds the motion cannot give.
+  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion motion);
+  // On the twin: StreamingPlanner(robot, spec, twin_motion(robot, spec)).
   StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
   ~StreamingPlanner();
   // The next command; the last one again once the planner has finished or failed.
   planner::Result step(models::JointVector* command);
   planner::Result result() const { return result_; }
   int finished_at() const { return finished_at_; }  // cycles, -1 until finished
-  const models::JointVector& start() const { return start_; }
-  const models::JointVector& target() const { return target_; }
-  double ptp_time() const { return ptp_time_; }
+  const models::JointVector& start() const { return motion_.start; }
+  const models::JointVector& target() const { return motion_.target; }
+  double ptp_time() const { return motion_.ptp_time; }  // 0 without the twin
   const std::vector<double>& cycle_us() const { return cycle_us_; }
 
  private:
   struct Parts;
   std::unique_ptr<Parts> parts_;
-  models::JointVector start_{}, target_{}, command_{};
-  double ptp_time_ = 0;
+  PlannedMotion motion_;
+  models::JointVector command_{};
   planner::Result result_ = planner::Result::kWorking;
   int cycles_ = 0, finished_at_ = -1;
   std::vector<double> cycle_us_;

@@ -103,6 +103,7 @@ ServeSummary run_serve(const ServeOptions& options);
 
 // The robot and the client in one process, on loopback, the client first (it
 // binds a free port the robot then sends to). Either side's error is rethrown.
-std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, const DriveOptions& drive);
+// Without drive.plan_motion the client plans on the twin's motion (twin_motion).
+std::pair<ServeSummary, DriveSummary> run_serve_and_drive(ServeOptions serve, DriveOptions drive);
 
 }  // namespace twin::app

@@ -81,8 +81,13 @@ struct DriveOptions {
   double connect_s = 60;    // before: no robot in the motion's pose for this long ends the run
   int quit_after = 0;       // > 0: stop answering after this many cycles, without Stop (a crash)
   int rt_priority = 0;
-  // Throws std::invalid_argument naming the first bad option (the motion's included).
-  void check(const models::RobotDescription& robot) const;
+  // The motion the plan streams, for spec (its start adopted from the robot's
+  // pose at RSI start, if it stands elsewhere): twin_motion on the twin; on a real
+  // cell, the start and target alone. Required.
+  std::function<PlannedMotion(const ClosedLoopSpec& spec)> plan_motion;
+  // Throws std::invalid_argument naming the first bad option of the client's own
+  // (the motion's are plan_motion's to check).
+  void check() const;
 };
 
 struct DriveSummary {

@@ -1,0 +1,250 @@
+// The planner's side of the closed loop, apart from the twin: the bounds sources
+// and planners a sensor client streams from (twin_sensor_client links no sim).
+// Bounds sources, per --bounds (closed_loop.cpp says where each comes from):
+// oracle and artificial need what only the twin knows (PlannedMotion); real needs
+// the learned models alone.
+#include "twin/closed_loop/closed_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <utility>
+
+#include "twin/limiter/bounds_predictor.hpp"
+#include "twin/limiter/envelope.hpp"
+#include "twin/limiter/learned_limiter.hpp"
+#include "twin/planner/safe_brake.hpp"
+#include "twin/planner/thesis_planners.hpp"
+
+namespace twin::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using models::JointVector;
+using models::kAxes;
+
+// The recorded profile's next sample, as it comes (oracle).
+class OracleBounds final : public planner::BoundsSource {
+ public:
+  explicit OracleBounds(const std::vector<planner::State>& profile) : profile_(profile) {}
+  limiter::Status next_bounds(const planner::State&, int steps_ahead, planner::Bounds* out) override {
+    const size_t k = std::min(profile_.size() - 1, next_ + steps_ahead);
+    if (steps_ahead == 0) ++next_;
+    for (int i = 0; i < kAxes; ++i) (*out)[i] = {profile_[k][i].v, profile_[k][i].a, profile_[k][i].j};
+    return limiter::Status::kOk;
+  }
+
+ private:
+  const std::vector<planner::State>& profile_;
+  size_t next_ = 1;
+};
+
+// A learned next-sample model per moving axis, fed with the recorded profile's
+// state (artificial) or the planner's own (real).
+class PredictedBounds final : public planner::BoundsSource {
+ public:
+  PredictedBounds(std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models,
+                  std::array<limiter::MotionContext, kAxes> contexts, const std::vector<planner::State>* recorded)
+      : models_(std::move(models)), contexts_(contexts), recorded_(recorded) {}
+
+  limiter::Status next_bounds(const planner::State& state, int steps_ahead, planner::Bounds* out) override {
+    const size_t k = next_;
+    if (steps_ahead == 0) ++next_;
+    const planner::State& x =
+        recorded_ ? (*recorded_)[std::min(k - 1, recorded_->size() - 1)] : state;
+    for (int i = 0; i < kAxes; ++i) {
+      (*out)[i] = {};
+      if (!models_[i]) continue;
+      const double scale = models::kuka_per_si(i);
+      // The jerk one cycle earlier: the recorded one, or the planner's last command.
+      const double j_previous = recorded_ ? (*recorded_)[k >= 2 ? std::min(k - 2, recorded_->size() - 1) : 0][i].j
+                                          : previous_j_[i];
+      const limiter::AxisState s{models::to_kuka(i, x[i].q), x[i].v * scale, x[i].a * scale, x[i].j * scale,
+                                 j_previous * scale};
+      limiter::FeatureVector f;
+      limiter::make_features(contexts_[i], models_[i]->info().payload_transform, s, &f);
+      limiter::Bounds b;
+      if (const limiter::Status st = models_[i]->predict(f, &b); st != limiter::Status::kOk) return st;
+      (*out)[i] = {b.value[0] / scale, b.value[1] / scale, b.value[2] / scale};
+      if (steps_ahead == 0) previous_j_[i] = x[i].j;
+    }
+    return limiter::Status::kOk;
+  }
+
+ private:
+  std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models_;
+  std::array<limiter::MotionContext, kAxes> contexts_;
+  const std::vector<planner::State>* recorded_;
+  size_t next_ = 1;
+  std::array<double, kAxes> previous_j_{};
+};
+
+
+}  // namespace
+
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
+  if (spec.planner == PlannerKind::kSafeBrake) {
+    planner::SafeBrakeOptions o;
+    o.margin = spec.margin;
+    std::string why;
+    if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
+    return std::make_unique<planner::SafeBrakePlanner>(o);
+  }
+  planner::ThesisOptions thesis;
+  if (spec.q2 > 0) thesis.q2 = spec.q2;
+  std::string why;
+  if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2: " + why);
+  if (spec.planner == PlannerKind::kThesisOneStep) return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
+  return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
+}
+
+namespace {
+
+constexpr std::pair<PlannerKind, const char*> kPlanners[] = {{PlannerKind::kSafeBrake, "safe-brake"},
+                                                             {PlannerKind::kThesisOneStep, "thesis-one-step"},
+                                                             {PlannerKind::kThesisHorizon, "thesis-horizon"}};
+constexpr std::pair<BoundsKind, const char*> kBounds[] = {
+    {BoundsKind::kOracle, "oracle"}, {BoundsKind::kArtificial, "artificial"}, {BoundsKind::kReal, "real"}};
+
+// One table per option: its text, the error that lists every value, the name back.
+template <typename Kind, size_t N>
+Kind parse_kind(const std::pair<Kind, const char*> (&table)[N], const std::string& text, const std::string& option) {
+  std::string valid;
+  for (size_t k = 0; k < N; ++k) {
+    if (text == table[k].second) return table[k].first;
+    valid += std::string(k == 0 ? "" : k + 1 == N ? " or " : ", ") + table[k].second;
+  }
+  throw std::invalid_argument(option + ": expected " + valid + ", got \"" + text + "\"");
+}
+template <typename Kind, size_t N>
+const char* kind_name(const std::pair<Kind, const char*> (&table)[N], Kind kind) {
+  for (const auto& [k, name] : table)
+    if (k == kind) return name;
+  return "?";
+}
+
+}  // namespace
+
+nlohmann::json kuka_pose(const JointVector& q) {
+  nlohmann::json j;
+  for (int i = 0; i < kAxes; ++i) j[models::axis_name(i)] = models::to_kuka(i, q[i]);
+  return j;
+}
+
+PlannerKind parse_planner(const std::string& text, const std::string& option) {
+  return parse_kind(kPlanners, text, option);
+}
+BoundsKind parse_bounds(const std::string& text, const std::string& option) { return parse_kind(kBounds, text, option); }
+const char* to_string(PlannerKind planner) { return kind_name(kPlanners, planner); }
+const char* to_string(BoundsKind bounds) { return kind_name(kBounds, bounds); }
+
+Percentiles percentiles(std::vector<double> x) {
+  if (x.empty()) return {};
+  std::sort(x.begin(), x.end());
+  auto at = [&](double q) { return x[std::min(x.size() - 1, static_cast<size_t>(q * (x.size() - 1) + 0.5))]; };
+  return {at(0.5), at(0.99), x.back()};
+}
+
+double wire_value(double kuka) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.6f", kuka);
+  return std::strtod(text, nullptr);
+}
+
+JointVector wire_correction(const JointVector& start, const JointVector& command) {
+  JointVector correction;
+  for (int i = 0; i < kAxes; ++i) {
+    const double value = wire_value(models::to_kuka(i, command[i]) - models::to_kuka(i, start[i]));
+    correction[i] = models::from_kuka(i, models::to_kuka(i, start[i]) + value) - start[i];
+  }
+  return correction;
+}
+
+struct StreamingPlanner::Parts {
+  std::unique_ptr<limiter::LearnedLimiter> envelope;
+  std::unique_ptr<planner::BoundsSource> source;
+  std::unique_ptr<planner::Planner> plan;
+  planner::InputParameter in;
+  planner::OutputParameter step;
+};
+
+StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
+                                   PlannedMotion motion)
+    : parts_(std::make_unique<Parts>()), motion_(std::move(motion)) {
+  Parts& p = *parts_;
+  p.plan = make_planner(spec);
+  const bool ours = spec.planner == PlannerKind::kSafeBrake;
+  const models::Payload payload = models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m);
+  const JointVector& start_ = motion_.start;
+  const JointVector& target_ = motion_.target;
+  // What only the twin knows: a client on a real cell plans from its models alone.
+  const bool needs_truth = ours && spec.bounds == BoundsKind::kOracle;
+  const bool needs_profile = !ours && spec.bounds != BoundsKind::kReal;
+  if ((needs_truth && !motion_.truth_limiter) || (needs_profile && motion_.ptp_profile.empty()))
+    throw std::invalid_argument(std::string("--bounds ") + to_string(spec.bounds) +
+                                ": needs the twin (its truth or its recorded PTP); a real cell has real bounds only");
+  const std::vector<int>& axes = spec.motion.joints;
+  if (ours) {
+    if (spec.bounds == BoundsKind::kOracle) {
+      p.source = std::make_unique<planner::LimiterBounds>(*motion_.truth_limiter);
+    } else {
+      p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
+      p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
+    }
+  } else if (spec.bounds == BoundsKind::kOracle) {
+    p.source = std::make_unique<OracleBounds>(motion_.ptp_profile);
+  } else {
+    std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
+    std::array<limiter::MotionContext, kAxes> contexts;
+    for (int axis : axes) {
+      models[axis] = limiter::load_predictor(
+          limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis), axis);
+      limiter::MotionContext& c = contexts[axis];
+      c.axis = axis;
+      c.payload_kg = payload.mass;
+      for (int i = 0; i < kAxes; ++i) c.pose_kuka[i] = models::to_kuka(i, start_[i]);
+      c.start = c.pose_kuka[axis];
+      c.distance = models::to_kuka(axis, target_[axis]) - c.start;
+      c.tool_inertia = payload.thesis_inertia;
+      c.tool_com = payload.com;
+      c.speed = 1;
+    }
+    p.source = std::make_unique<PredictedBounds>(std::move(models), contexts,
+                                                 spec.bounds == BoundsKind::kArtificial ? &motion_.ptp_profile : nullptr);
+  }
+  p.in.start = start_;
+  p.in.target = target_;
+  for (int axis : axes) p.in.active[axis] = true;
+  for (int i = 0; i < kAxes; ++i) {
+    p.in.current[i].q = start_[i];
+    p.in.max_velocity[i] = robot.axes[i].rated_velocity;
+  }
+  command_ = start_;
+  result_ = p.plan->begin(p.in, *p.source);
+  // The step must not allocate: room for ten times the PTP, or an hour without one.
+  cycle_us_.reserve(motion_.ptp_time > 0 ? static_cast<size_t>(10 * motion_.ptp_time / kRsiCycleS) + 500 : 1u << 20);
+}
+
+StreamingPlanner::~StreamingPlanner() = default;
+
+planner::Result StreamingPlanner::step(JointVector* command) {
+  Parts& p = *parts_;
+  if (result_ == planner::Result::kWorking) {
+    const auto t0 = Clock::now();
+    result_ = p.plan->step(p.in, *p.source, &p.step);
+    cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    ++cycles_;
+    if (result_ == planner::Result::kWorking || result_ == planner::Result::kFinished) {
+      p.in.current = p.step.next;
+      for (int i = 0; i < kAxes; ++i) command_[i] = p.step.next[i].q;
+    }
+    if (result_ == planner::Result::kFinished) finished_at_ = cycles_;
+  }
+  *command = command_;
+  return result_;
+}
+
+}  // namespace twin::app
