@@ -397,7 +397,7 @@ TEST_F(DeratedCell, SafeBrakeOnTheLearnedEnvelopeCausesNoStop) {
       spec.motion.payload_kg = payload;
       spec.bounds = app::BoundsKind::kReal;
       spec.model_dir = models_dir();
-      spec.truth = *truth_;
+      spec.truth = sim::parse_truth(*truth_);
       const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
       SCOPED_TRACE(pose + " " + std::to_string(payload) + " kg");
       EXPECT_TRUE(r.reached) << r.planner_result;

@@ -38,9 +38,9 @@ const double kCycle = sim::TwinOptions().cycle;
 // derivatives (thesis section 2-2) of what the twin measured under the
 // controller's own PTP.
 std::vector<planner::State> record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
-                       const std::string& truth_spec, const sim::JointVector& start, const sim::JointVector& target) {
+                       const sim::TruthSpec& truth_spec, const sim::JointVector& start, const sim::JointVector& target) {
   const models::Payload payload = models::barbell_payload(motion.payload_kg, motion.disc_offset_m);
-  sim::Truth truth(sim::parse_truth(truth_spec), robot, payload);
+  sim::Truth truth(truth_spec, robot, payload);
   sim::Twin& twin = truth.twin();
   sim::KrC4 controller(twin, truth.limiter());
   sim::ProgramOptions program;
@@ -61,7 +61,7 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
 }  // namespace
 
 void validate(const ClosedLoopSpec& spec) {
-  const sim::TruthSpec truth = sim::parse_truth(spec.truth);
+  const sim::TruthSpec& truth = spec.truth;
   if (truth.kind == sim::TruthSpec::Kind::kLearned) try {
       limiter::load_envelope_set(truth.path);
     } catch (const std::exception& e) {
@@ -108,7 +108,7 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
   m.ptp_time = (m.ptp_profile.size() - 1) * kCycle;
   if (spec.planner == PlannerKind::kSafeBrake && spec.bounds == BoundsKind::kOracle) {
     // The truth's own Limiter: a yardstick that knows what no real cell tells.
-    auto truth = std::make_shared<sim::Truth>(sim::parse_truth(spec.truth), robot,
+    auto truth = std::make_shared<sim::Truth>(spec.truth, robot,
                                               models::barbell_payload(spec.motion.payload_kg, spec.motion.disc_offset_m));
     m.truth_limiter = &truth->limiter();
     m.owner = truth;
@@ -128,14 +128,14 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.ptp_time = plan.ptp_time();
   // The twin in RSI mode, its truth the reference Limiter or a learned one (a
   // replayed cell's, programmed with this motion).
-  sim::Truth truth_side(sim::parse_truth(spec.truth), robot, payload);
+  sim::Truth truth_side(spec.truth, robot, payload);
   sim::Twin& twin = truth_side.twin();
   limiter::Limiter* truth = &truth_side.limiter();
   // The executed motion against the truth.
   const std::unique_ptr<limiter::Limiter> judge = truth_side.make_limiter();
   for (limiter::Limiter* l : {truth, judge.get()})
     if (const limiter::Status st = l->begin_motion(start, target); st != limiter::Status::kOk)
-      throw std::runtime_error("--truth " + spec.truth + ": " + limiter::to_string(st) + " for this motion");
+      throw std::runtime_error("--truth " + spec.truth.key + ": " + limiter::to_string(st) + " for this motion");
   sim::RsiModeOptions rsi = spec.rsi;
   rsi.seed = spec.motion.seed;
   truth_side.apply(&rsi);

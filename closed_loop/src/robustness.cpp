@@ -135,7 +135,7 @@ CellResult run_cell(const RobustnessOptions& o, int index, RunProgress* progress
     campaign.split = split;
     campaign.jobs = o.jobs;
     campaign.spec = o.spec;
-    campaign.spec.truth = truth;
+    campaign.spec.truth = sim::parse_truth(truth);
     campaign.spec.model_dir = models_dir;
     std::vector<CampaignRun> runs = campaign_runs(robot, campaign);
     char label[64];

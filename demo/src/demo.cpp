@@ -151,10 +151,10 @@ void DemoJob::plan_spec() {
   spec_.motion.payload_kg = 76;
   spec_.motion.limiter = o_.truth;
   spec_.model_dir = o_.model_dir;
-  spec_.truth = o_.truth;
+  spec_.truth = sim::parse_truth(o_.truth);
   // Another cell than the nominal one: the learner records and trains on that
   // cell (its own grid and models, under data/cells/), as on a real cell.
-  const sim::TruthSpec truth = sim::parse_truth(o_.truth);
+  const sim::TruthSpec& truth = spec_.truth;
   if (truth.kind != sim::TruthSpec::Kind::kCell) return;
   if (o_.model_dir != DemoOptions().model_dir)
     throw std::invalid_argument("--model: with --truth cell:FILE the models are the cell's own, under data/cells/");

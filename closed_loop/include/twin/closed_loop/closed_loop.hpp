@@ -13,6 +13,7 @@
 #include "twin/planner/planner.hpp"
 #include "twin/sim/experiment.hpp"
 #include "twin/sim/rsi_mode.hpp"
+#include "twin/sim/truth.hpp"
 
 namespace twin::app {
 
@@ -40,8 +41,8 @@ struct ClosedLoopSpec {
   std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
   std::string data;                      // the recordings they come from ("" = the thesis grid in data/)
   // The twin's Limiter, the truth its monitor and the yardstick PTP use:
-  // reference, or learned:DIR (a replayed cell's envelope).
-  std::string truth = "reference";
+  // reference, cell:FILE or learned:DIR, parsed once where it is named (sim::parse_truth).
+  sim::TruthSpec truth;
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed

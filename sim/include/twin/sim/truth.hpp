@@ -29,7 +29,7 @@ struct TruthSpec {
   // What recordings and models are keyed on: "reference", "cell:<hash of the
   // cell's canonical text>" (not its path: the same cell anywhere is the same
   // truth), "learned:DIR".
-  std::string key;
+  std::string key = "reference";
   std::string option = "--truth";  // where it was named, for messages
 };
 // Parses a truth's name; reads and checks a cell file. Throws std::invalid_argument
