@@ -40,7 +40,7 @@ nlohmann::json run_bench(const BenchOptions& o, CLI::App* cmd) {
   const models::RobotDescription robot = models::load_default_robot();
   nlohmann::json summary = benchmarks::twin_speed(robot, o.repeat, report);
   const std::vector<double> test_payloads = o.learn.dataset_options().test_payloads;
-  if (o.grid) summary["grid_wall_s"] = benchmarks::grid_wall(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())), report);
+  if (o.grid) summary["grid_wall_s"] = benchmarks::grid_wall(closed_loop::default_jobs(), report);
   if (o.learning)
     summary["learning"] = benchmarks::learning(
         {o.learn.data_dirs(), parse_joints(o.learn.joints), o.learn.dataset_options(), o.learn.training, o.predictions},

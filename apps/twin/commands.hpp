@@ -89,6 +89,8 @@ void finish_motion_options(MotionOptions* options);
 // Limiter share (closed_loop/model_store.hpp); learn.cpp registers them.
 using closed_loop::LearningOptions;
 void add_learning_options(CLI::App* cmd, LearningOptions* options);
+// plan's, drive's and plan-grid's closed-loop options; `with_q2` false: plan-grid takes a list of Q2 instead.
+void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 = true);
 using closed_loop::write_trace;
 using closed_loop::write_run_recording;
 using closed_loop::closed_loop_json;

@@ -9,8 +9,7 @@
 
 namespace twin::app {
 
-// `with_q2`: plan-grid takes a list of Q2 values instead.
-void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2 = true) {
+void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) {
   add_mode_option(cmd, "--planner", &spec->planner, [](const std::string& t) { return parse_planner(t); },
                   "safe-brake (ours), thesis-one-step or thesis-horizon")
       ->default_str(to_string(spec->planner));
@@ -90,7 +89,7 @@ struct PlanGridOptions {
   int offgrid = 3;
   std::uint64_t offgrid_seed = 7;
   std::string out = "out/plan-grid";
-  int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int jobs = closed_loop::default_jobs();
   ClosedLoopSpec spec;
   bool json = false;
 };

@@ -111,7 +111,7 @@ void register_record_grid(CLI::App& app) {
     std::string out;
     std::string joints = "A1,A2,A3,A4,A5,A6,E1";
     std::uint64_t seed = 1;
-    int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    int jobs = closed_loop::default_jobs();
     bool extended = false;
     std::string truth = "reference";
     bool json = false;

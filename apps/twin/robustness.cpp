@@ -35,7 +35,7 @@ void register_robustness(CLI::App& app) {
     bool no_plot = false, json = false;
   };
   auto* o = new Options;
-  o->sweep.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o->sweep.jobs = closed_loop::default_jobs();
   cmd->add_option("--cells", o->sweep.cells, "random cells")->capture_default_str();
   cmd->add_option("--spread", o->sweep.spread, "how far each cell is from nominal (twin cell)")->capture_default_str();
   cmd->add_option("--seed", o->sweep.seed, "cell k is twin cell --random SEED+k")->capture_default_str();

@@ -9,8 +9,6 @@
 
 namespace twin::app {
 
-void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2);
-
 namespace {
 
 struct ServeCommand {

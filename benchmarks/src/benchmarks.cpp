@@ -26,9 +26,9 @@ using app::ClosedLoopResult;
 using app::ClosedLoopSpec;
 using app::Percentiles;
 using app::percentiles;
+using app::micros;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-double micros(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::micro>(b - a).count(); }
 
 nlohmann::json p50_p99_max(const Percentiles& p) { return {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}}; }
 
@@ -264,7 +264,7 @@ closed_loop::RobustnessOptions robustness_options(int cells, double spread) {
   closed_loop::RobustnessOptions o;
   o.cells = cells;
   o.spread = spread;
-  o.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o.jobs = closed_loop::default_jobs();
   o.out = temporary_folder("robustness").string();
   std::string why;
   // Its messages name the sweep's options; here they are --robustness-*.

@@ -33,6 +33,8 @@ void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& bod
   for (auto& t : threads) t.join();
 }
 
+int default_jobs() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
 void parse_shard(const std::string& text, int* index, int* count) {
   const size_t slash = text.find('/');
   bool ok = slash != std::string::npos && slash > 0 && slash + 1 < text.size();

@@ -143,10 +143,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double micros(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::micro>(b - a).count();
-}
-
 // The robot's 4 ms tick on the wall clock: sleeps to the next one and counts the
 // ticks this process began over 1 ms late.
 class CycleClock {

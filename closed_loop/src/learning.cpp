@@ -208,7 +208,7 @@ std::string coverage_folder(const std::string& given, const char* fallback, Grid
     if (!fs::is_directory(given)) throw std::invalid_argument(std::string(option) + ": " + given + " is not a folder");
     return given;
   }
-  record_grid(fallback, axes, 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())), kind);
+  record_grid(fallback, axes, 1, default_jobs(), kind);
   return fallback;
 }
 

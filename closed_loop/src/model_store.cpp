@@ -49,7 +49,7 @@ std::vector<std::string> LearningOptions::recorded_data_dirs() const {
 std::vector<std::string> LearningOptions::data_dirs() const {
   if (!data.empty()) return recorded_data_dirs();
   // Resumable, so a broken run heals.
-  record_grid(kDefaultData, sim::parse_joints(joints), 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  record_grid(kDefaultData, sim::parse_joints(joints), 1, default_jobs());
   return {kDefaultData};
 }
 

@@ -199,7 +199,6 @@ std::string test_payloads_text() {
   return text;
 }
 
-int hardware_jobs() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 std::string tune_row_text(const TuneRow& r) {
   char buf[512];

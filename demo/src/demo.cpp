@@ -103,7 +103,7 @@ class DemoJob {
   }
   void learn() {
     if (!cell_data_.empty())
-      closed_loop::record_grid(cell_data_, {0}, 1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
+      closed_loop::record_grid(cell_data_, {0}, 1, closed_loop::default_jobs(),
                                closed_loop::GridKind::kThesis, o_.truth);
     closed_loop::prepare_models(spec_, true);
   }

@@ -23,13 +23,17 @@ constexpr int kPathGeoms = 1500;
 
 struct View {
   double azimuth, elevation;  // deg, MuJoCo's free camera convention
+  // The headlight's ambient and diffuse strength. From straight above, the
+  // headlight and the sun both fall on the floor and the robot's upper faces
+  // head-on: at the side cameras' strength they wash out to white.
+  float ambient = 0.35f, diffuse = 0.5f;
 };
 
 // The robot faces world +y and the track runs along world x (models/ URDF).
 View view_of(CameraPreset preset) {
   switch (preset) {
     case CameraPreset::kSide: return {-90, -8};    // from in front of the track
-    case CameraPreset::kTop: return {90, -90};     // +x to the right, +y up in the picture
+    case CameraPreset::kTop: return {90, -90, 0.2f, 0.25f};  // +x to the right, +y up in the picture
     case CameraPreset::kThesis: return {-45, -20}; // from the robot's front-left (its -x side)
   }
   return {-45, -20};
@@ -66,7 +70,7 @@ std::string make_scene_mjcf(const models::RobotDescription& robot, const models:
   // so that the robot's footprint reads.
   replace_once(&text, "\n  <asset>", R"(
   <visual>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+    <headlight specular="0.1 0.1 0.1"/>
     <map znear="0.005" zfar="60" haze="0.1"/>
   </visual>
 )", true);
@@ -129,14 +133,10 @@ Renderer::Renderer(const models::RobotDescription& robot, const models::Payload&
   m->vis.global.offheight = options.height;
   m->vis.quality.offsamples = options.samples;
   m->vis.quality.shadowsize = 1024;
-  if (options.camera == CameraPreset::kTop) {
-    // From straight above, the headlight and the sun both fall on the floor and the
-    // robot's upper faces head-on: at the side cameras' strength they wash out to
-    // white. A weaker headlight keeps the floor's checks and the links' shading.
-    for (int k = 0; k < 3; ++k) {
-      m->vis.headlight.ambient[k] = 0.2f;
-      m->vis.headlight.diffuse[k] = 0.25f;
-    }
+  const View view = view_of(options.camera);
+  for (int k = 0; k < 3; ++k) {
+    m->vis.headlight.ambient[k] = view.ambient;
+    m->vis.headlight.diffuse[k] = view.diffuse;
   }
   model_.reset(compiled.release());
   data_.reset(mj_makeData(m));

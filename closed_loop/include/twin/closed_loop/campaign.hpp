@@ -22,6 +22,8 @@ struct RunProgress {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
 };
 void run_parallel(size_t count, int jobs, const std::function<void(size_t)>& body, RunProgress* progress);
+// Workers when none are asked for: one per hardware thread, at least one.
+int default_jobs();
 // "--shard i/n" (0 <= i < n): a sweep's share of its runs. Throws std::invalid_argument.
 void parse_shard(const std::string& text, int* index, int* count);
 

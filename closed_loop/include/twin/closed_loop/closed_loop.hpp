@@ -4,6 +4,7 @@
 // process; the RSI endpoints reuse it.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -88,6 +89,10 @@ struct Percentiles {
   double p50 = 0, p99 = 0, max = 0;
 };
 Percentiles percentiles(std::vector<double> x);
+// Microseconds from a to b: what the endpoints and the benchmarks time with.
+inline double micros(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
 
 // A correction as it travels in RSI: KUKA units relative to the start, written
 // with six decimals and read back. The in-process loop sends exactly what the RSI

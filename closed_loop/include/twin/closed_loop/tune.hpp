@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "twin/closed_loop/campaign.hpp"
 #include "twin/closed_loop/closed_loop.hpp"
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/envelope.hpp"
@@ -27,7 +28,6 @@ inline constexpr const char* kTuneAlphas = "0,0.001,0.01,0.1,0.2,0.75,0.8";
 inline constexpr const char* kTuneGammas = "0.22,0.4,0.9,1.5";
 // The test split's payloads (limiter::DatasetOptions, table 3-1) as a list: "6,76".
 std::string test_payloads_text();
-int hardware_jobs();  // the machine's threads, at least 1
 
 struct TuneOptions {
   std::string alphas = kTuneAlphas, gammas = kTuneGammas;  // lists or START:STOP:STEP
@@ -40,7 +40,7 @@ struct TuneOptions {
   std::string shard = "0/1";
   std::vector<std::string> merge;  // shard folders to merge into out instead of running
   bool uncalibrated = false, no_plot = false;
-  int jobs = hardware_jobs();
+  int jobs = default_jobs();
   app::ClosedLoopSpec spec;  // truth and margin; the planner is safe-brake, the motion each run's
 };
 
