@@ -6,7 +6,9 @@ find_package(Ceres REQUIRED)
 add_library(twin_planner
   src/following_monitor.cpp
   src/planner.cpp
-  src/safe_brake.cpp)
+  src/safe_brake.cpp
+  src/target_follower.cpp
+  src/target_stream.cpp)
 target_include_directories(twin_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(twin_planner PUBLIC twin_core PRIVATE Eigen3::Eigen)
@@ -23,6 +25,9 @@ target_link_libraries(planner_test PRIVATE twin_thesis_planners)
 
 twin_add_test(safe_brake_test tests/safe_brake_test.cpp)
 target_link_libraries(safe_brake_test PRIVATE twin_planner)
+
+twin_add_test(target_follower_test tests/target_follower_test.cpp)
+target_link_libraries(target_follower_test PRIVATE twin_planner)
 
 twin_add_test(following_monitor_test tests/following_monitor_test.cpp)
 target_link_libraries(following_monitor_test PRIVATE twin_planner)

@@ -10,36 +10,12 @@
 #include <random>
 
 #include "allocation_counter.hpp"
+#include "planner_test_support.hpp"
 #include "twin/planner/safe_brake.hpp"
 
 
 namespace twin::planner {
 namespace {
-
-int property_count() {
-  const char* env = std::getenv("TWIN_PROPERTY_COUNT");
-  return env ? std::max(1, std::atoi(env)) : 60;
-}
-
-// Limits that change with the pose of the moving axes, and differ by direction;
-// with a speed loss, the acceleration and jerk fall linearly with |v| as a
-// drive's torque budget does (by that share at the velocity limit).
-class PoseLimiter final : public limiter::Limiter {
- public:
-  PoseLimiter(double v, double a, double j, double asymmetry, double pose_gain, double speed_loss = 0)
-      : v_(v), a_(a), j_(j), asym_(asymmetry), gain_(pose_gain), loss_(speed_loss) {}
-  limiter::Status limits(const limiter::LimiterInput& in, limiter::Limits* out) override {
-    for (int i = 0; i < kAxes; ++i) {
-      const double f = (1 + gain_ * std::sin(in.q[i])) * (1 - loss_ * std::min(1.0, std::abs(in.v[i]) / v_));
-      out->axis[i] = {v_, a_ * f, a_ * f * asym_, j_ * f};
-    }
-    return limiter::Status::kOk;
-  }
-  const char* name() const override { return "pose"; }
-
- private:
-  double v_, a_, j_, asym_, gain_, loss_;
-};
 
 struct Outcome {
   Result result = Result::kWorking;
@@ -70,26 +46,9 @@ Outcome drive(const JointVector& start, const JointVector& target, limiter::Limi
     for (int i = 0; i < kAxes; ++i) now[i] = out.next[i].q;
     q.push_back(now);
     in.current = out.next;
-    // The finite differences a controller's monitor would take.
-    const size_t n = q.size();
-    const double dt = in.cycle;
-    limiter::LimiterInput li;
-    li.q = now;
-    for (int i = 0; i < kAxes; ++i) li.v[i] = (q[n - 1][i] - q[n - 2][i]) / dt;
-    limiter::Limits lim, mid;
-    truth.limits(li, &lim);
-    // The jerk's stencil spans three cycles: judged at the speed in its middle
-    // (where limits fall with speed, the last cycle's is up to 10 % off).
-    for (int i = 0; i < kAxes; ++i) li.v[i] = (q[n - 2][i] - q[n - 3][i]) / dt;
-    truth.limits(li, &mid);
-    for (int i = 0; i < kAxes; ++i) {
-      const double v = (q[n - 1][i] - q[n - 2][i]) / dt;
-      const double a = (q[n - 1][i] - 2 * q[n - 2][i] + q[n - 3][i]) / (dt * dt);
-      const double j = (q[n - 1][i] - 3 * q[n - 2][i] + 3 * q[n - 3][i] - q[n - 4][i]) / (dt * dt * dt);
-      o.worst_v = std::max(o.worst_v, std::abs(v) / lim.axis[i].velocity);
-      o.worst_a = std::max(o.worst_a, std::abs(a) / lim.axis[i].accel_towards(a));
-      o.worst_j = std::max(o.worst_j, std::abs(j) / mid.axis[i].jerk);
-    }
+    WorstRatios worst;
+    worst.judge(q, in.cycle, truth);
+    o.worst_v = std::max(o.worst_v, worst.v), o.worst_a = std::max(o.worst_a, worst.a), o.worst_j = std::max(o.worst_j, worst.j);
     if (o.result != Result::kWorking) break;
   }
   for (int i = 0; i < kAxes; ++i) o.final_error = std::max(o.final_error, std::abs(out.next[i].q - target[i]));
