@@ -8,6 +8,8 @@
 //   envelope (envelope.hpp), so for it artificial and real are the same.
 #include "twin/closed_loop/closed_loop.hpp"
 
+#include "loop_internals.hpp"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -72,6 +74,8 @@ TraceAxis trace_axis(int axis, const sim::AxisSetpoint& state, double q_measured
           l.velocity * u, l.accel_pos * u, -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target)};
 }
 
+}  // namespace
+
 // The executed command stream against the true limits, as the monitor sees it
 // without its jitter: a row per command from the fourth on, its v, a, j the
 // command's differences; the largest ratio to a limit is the run's.
@@ -110,7 +114,7 @@ void trace_commands(const std::vector<JointVector>& commands, const JointVector&
 
 // The controller's own braking after a stop, a row per cycle (its setpoint and
 // the measured position, the limits at the setpoint), marked as braking.
-void trace_braking(const std::vector<std::array<sim::AxisSetpoint, kAxes>>& braking, const JointVector& target,
+void trace_braking(const BrakingRows& braking, const JointVector& target,
                    const std::vector<int>& axes, size_t first_position, limiter::Limiter* judge, ClosedLoopResult* out) {
   for (size_t k = 0; k < braking.size(); ++k) {
     limiter::LimiterInput li;
@@ -125,7 +129,30 @@ void trace_braking(const std::vector<std::array<sim::AxisSetpoint, kAxes>>& brak
                                     target[axis]));
   }
 }
-}  // namespace
+TwinCell::TwinCell(const models::RobotDescription& robot, const ClosedLoopSpec& spec, const JointVector& start,
+                   const JointVector& extent)
+    : truth(spec.motion.truth, robot, sim::declared_payload(spec.motion)), judge(truth.make_limiter()), rsi(spec.rsi) {
+  for (limiter::Limiter* l : {&truth.limiter(), judge.get()})
+    if (const limiter::Status st = l->begin_motion(start, extent); st != limiter::Status::kOk)
+      throw std::runtime_error("--truth " + spec.motion.truth.key + ": " + limiter::to_string(st) + " for this motion");
+  rsi.seed = spec.motion.seed;
+  truth.apply(&rsi);
+  controller = std::make_unique<sim::RsiController>(truth.twin(), truth.limiter(), rsi);
+  controller->start(start);
+}
+
+BrakingRows brake_to_rest(sim::RsiController& controller, const JointVector& correction, ClosedLoopResult* out) {
+  BrakingRows braking;
+  for (int k = 0, held = 0; k < kMaxBrakingCycles && controller.stopped() && held < kHeldCycles; ++k) {
+    held += controller.state() == sim::RsiState::kStopped;
+    controller.cycle(correction);
+    const sim::CycleSetpoint& s = controller.last_setpoint();
+    std::array<sim::AxisSetpoint, kAxes>& end = braking.emplace_back();
+    for (int i = 0; i < kAxes; ++i) end[i] = s.at(i, s.pieces * s.piece_duration);
+    out->positions.push_back(controller.measured_position());
+  }
+  return braking;
+}
 
 void validate(const ClosedLoopSpec& spec) {
   make_planner(spec);
@@ -184,24 +211,14 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   StreamingPlanner plan(robot, spec);
   const sim::JointVector start = plan.start(), target = plan.target();
   const std::vector<int>& axes = spec.motion.joints;
-  const models::Payload payload = sim::declared_payload(spec.motion);
   ClosedLoopResult out;
   out.ptp_time = plan.ptp_time();
   // The twin in RSI mode, its truth the reference Limiter or a learned one (a
   // replayed cell's, programmed with this motion).
-  sim::Truth truth_side(spec.motion.truth, robot, payload);
-  sim::Twin& twin = truth_side.twin();
-  limiter::Limiter* truth = &truth_side.limiter();
-  // The executed motion against the truth.
-  const std::unique_ptr<limiter::Limiter> judge = truth_side.make_limiter();
-  for (limiter::Limiter* l : {truth, judge.get()})
-    if (const limiter::Status st = l->begin_motion(start, target); st != limiter::Status::kOk)
-      throw std::runtime_error("--truth " + spec.motion.truth.key + ": " + limiter::to_string(st) + " for this motion");
-  sim::RsiModeOptions rsi = spec.rsi;
-  rsi.seed = spec.motion.seed;
-  truth_side.apply(&rsi);
-  sim::RsiController controller(twin, *truth, rsi);
-  controller.start(start);
+  TwinCell cell(robot, spec, start, target);
+  sim::RsiController& controller = *cell.controller;
+  const sim::RsiModeOptions& rsi = cell.rsi;
+  limiter::Limiter* const judge = cell.judge.get();
 
   const int max_cycles = static_cast<int>(10 * out.ptp_time / kCycle) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
@@ -233,15 +250,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   // After a stop the controller ignores commands and brakes on its own: that
   // braking is run to rest and traced (thesis figure 2-5 draws it), apart from the
   // command stream, so it never counts as an executed command.
-  std::vector<std::array<sim::AxisSetpoint, kAxes>> braking;  // its setpoint at each cycle's end
-  for (int k = 0, held = 0; k < kMaxBrakingCycles && controller.stopped() && held < kHeldCycles; ++k) {
-    held += controller.state() == sim::RsiState::kStopped;
-    controller.cycle(correction);
-    const sim::CycleSetpoint& s = controller.last_setpoint();
-    std::array<sim::AxisSetpoint, kAxes>& end = braking.emplace_back();
-    for (int i = 0; i < kAxes; ++i) end[i] = s.at(i, s.pieces * s.piece_duration);
-    out.positions.push_back(controller.measured_position());
-  }
+  const BrakingRows braking = brake_to_rest(controller, correction, &out);
   const sim::JointVector measured = controller.measured_position();
   out.final_position = measured;
   for (int axis : axes) {
@@ -251,8 +260,8 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
   out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
-  trace_commands(commands, target, axes, judge.get(), &out);
-  trace_braking(braking, target, axes, executed_cycles, judge.get(), &out);
+  trace_commands(commands, target, axes, judge, &out);
+  trace_braking(braking, target, axes, executed_cycles, judge, &out);
   const Percentiles p = percentiles(cycle_us);
   out.cycle_us_p50 = p.p50;
   out.cycle_us_p99 = p.p99;

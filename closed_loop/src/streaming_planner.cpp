@@ -17,6 +17,7 @@
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
 #include "twin/planner/safe_brake.hpp"
+#include "twin/planner/target_follower.hpp"
 #include "twin/planner/thesis_planners.hpp"
 
 namespace twin::app {
@@ -85,7 +86,18 @@ class PredictedBounds final : public planner::BoundsSource {
 
 }  // namespace
 
-std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec) {
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
+  if (spec.planner == PlannerKind::kFollow) {
+    planner::FollowerOptions o;
+    o.margin = spec.margin;
+    for (int i = 0; i < kAxes; ++i) {
+      o.lower[i] = robot ? robot->axes[i].lower : -1e9;
+      o.upper[i] = robot ? robot->axes[i].upper : 1e9;
+    }
+    std::string why;
+    if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
+    return std::make_unique<planner::TargetFollower>(o);
+  }
   if (spec.planner == PlannerKind::kSafeBrake) {
     planner::SafeBrakeOptions o;
     o.margin = spec.margin;
@@ -105,7 +117,8 @@ namespace {
 
 constexpr std::pair<PlannerKind, const char*> kPlanners[] = {{PlannerKind::kSafeBrake, "safe-brake"},
                                                              {PlannerKind::kThesisOneStep, "thesis-one-step"},
-                                                             {PlannerKind::kThesisHorizon, "thesis-horizon"}};
+                                                             {PlannerKind::kThesisHorizon, "thesis-horizon"},
+                                                             {PlannerKind::kFollow, "follow"}};
 constexpr std::pair<BoundsKind, const char*> kBounds[] = {
     {BoundsKind::kOracle, "oracle"}, {BoundsKind::kArtificial, "artificial"}, {BoundsKind::kReal, "real"}};
 
@@ -169,14 +182,16 @@ struct StreamingPlanner::Parts {
   std::unique_ptr<planner::Planner> plan;
   planner::InputParameter in;
   planner::OutputParameter step;
+  bool follows = false;  // a planner whose target may move: it steps on once there
 };
 
 StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
                                    PlannedMotion motion)
     : parts_(std::make_unique<Parts>()), motion_(std::move(motion)) {
   Parts& p = *parts_;
-  p.plan = make_planner(spec);
-  const bool ours = spec.planner == PlannerKind::kSafeBrake;
+  p.plan = make_planner(spec, &robot);
+  p.follows = spec.planner == PlannerKind::kFollow;
+  const bool ours = spec.planner == PlannerKind::kSafeBrake || spec.planner == PlannerKind::kFollow;
   const models::Payload payload = sim::declared_payload(spec.motion);
   const JointVector& start_ = motion_.start;
   const JointVector& target_ = motion_.target;
@@ -230,9 +245,12 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
 
 StreamingPlanner::~StreamingPlanner() = default;
 
+void StreamingPlanner::set_target(const JointVector& target) { parts_->in.target = target; }
+const planner::State& StreamingPlanner::state() const { return parts_->in.current; }
+
 planner::Result StreamingPlanner::step(JointVector* command) {
   Parts& p = *parts_;
-  if (result_ == planner::Result::kWorking) {
+  if (result_ == planner::Result::kWorking || (p.follows && result_ == planner::Result::kFinished)) {
     const auto t0 = Clock::now();
     result_ = p.plan->step(p.in, *p.source, &p.step);
     cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
@@ -241,7 +259,8 @@ planner::Result StreamingPlanner::step(JointVector* command) {
       p.in.current = p.step.next;
       for (int i = 0; i < kAxes; ++i) command_[i] = p.step.next[i].q;
     }
-    if (result_ == planner::Result::kFinished) finished_at_ = cycles_;
+    if (result_ == planner::Result::kFinished && finished_at_ < 0) finished_at_ = cycles_;
+    if (result_ == planner::Result::kWorking) finished_at_ = -1;
   }
   *command = command_;
   return result_;

@@ -25,8 +25,9 @@ inline constexpr double kRsiCycleS = 0.004;
 // Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
 nlohmann::json kuka_pose(const models::JointVector& q);
 
-// --planner: ours, or the thesis's one-step and horizon problems.
-enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon };
+// --planner: ours (safe-brake; follow, for a target that moves), or the thesis's
+// one-step and horizon problems.
+enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon, kFollow };
 // --bounds: where the planner's bounds come from (see closed_loop.cpp).
 enum class BoundsKind { kOracle, kArtificial, kReal };
 // The option's text, once, at option time: throws std::invalid_argument naming
@@ -106,7 +107,8 @@ models::JointVector wire_correction(const models::JointVector& start, const mode
 // before any model is trained or motion recorded).
 void validate(const ClosedLoopSpec& spec);
 // The planner spec names, its options checked (throws naming --margin or --q2).
-std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec);
+// follow keeps `robot`'s software limits (without one: none, for checking options).
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot = nullptr);
 // The same, and the motion: its axes, pose, payload and range (sim::validate),
 // and that it moves at all.
 void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot);
@@ -141,9 +143,15 @@ class StreamingPlanner {
   StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
   ~StreamingPlanner();
   // The next command; the last one again once the planner has finished or failed.
+  // follow steps on after it has finished: its target may move again.
   planner::Result step(models::JointVector* command);
+  // The target of the next step (SI), for a planner that follows a moving one
+  // (follow); the others plan to motion.target and ignore it. Allocation-free.
+  void set_target(const models::JointVector& target);
+  // The planner's own state (SI) after its last step: position, v, a, j.
+  const planner::State& state() const;
   planner::Result result() const { return result_; }
-  int finished_at() const { return finished_at_; }  // cycles, -1 until finished
+  int finished_at() const { return finished_at_; }  // cycles, -1 until finished (follow: since it last got there)
   const models::JointVector& start() const { return motion_.start; }
   const models::JointVector& target() const { return motion_.target; }
   double ptp_time() const { return motion_.ptp_time; }  // 0 without the twin
