@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "twin/closed_loop/closed_loop.hpp"
+#include "twin/closed_loop/target_loop.hpp"
 #include "commands.hpp"
 
 namespace twin::app {
@@ -36,6 +37,15 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) 
 
 namespace {
 
+void plan_stream(const CLI::App* cmd, const ClosedLoopSpec& spec, const std::string& file, const std::string& trace, bool json) {
+  for (const char* option : {"--joint", "--target", "--program", "--recording", "--planner", "--q2"})
+    if (cmd->count(option) > 0)
+      throw std::invalid_argument(std::string(option) + ": not with --target-stream (the stream names its axes and "
+                                  "targets; the planner is follow)");
+  const nlohmann::json summary = closed_loop::plan_target_stream(models::load_default_robot(), file, spec, trace);
+  std::printf("%s", json ? (summary.dump() + "\n").c_str() : closed_loop::describe_target_stream(summary).c_str());
+}
+
 void plan_program(const CLI::App* cmd, const ClosedLoopSpec& spec, const std::string& file, bool json) {
   refuse_beside_program(cmd, {"--trace", "--recording"});
   const nlohmann::json summary = closed_loop::plan_program(models::load_default_robot(), file, spec);
@@ -55,15 +65,18 @@ void register_plan(CLI::App& app) {
   auto* program = new std::string;
   add_motion_options(cmd, motion, kWithSeed);
   cmd->add_option("--program", *program, "a motion program (JSON; README), step by step in closed loop");
+  auto* stream = new std::string;
+  cmd->add_option("--target-stream", *stream, "follow a target that moves (CSV t,<axes>; README) from --pose or --start-pose");
   add_closed_loop_options(cmd, spec);
   cmd->add_option("--trace", *trace,
                   "write every cycle (command, its derivatives, the true limits; every moving axis) to this CSV");
   cmd->add_option("--recording", *recording, "write the run's measured positions as a recording (twin render draws it)");
   cmd->add_flag("--json", *json, "print one JSON summary line last");
-  cmd->callback([cmd, motion, spec, json, trace, recording, program] {
+  cmd->callback([cmd, motion, spec, json, trace, recording, program, stream] {
     guarded("plan", [&] {
       finish_motion_options(motion);
       take_motion(*motion, spec);
+      if (!stream->empty()) return plan_stream(cmd, *spec, *stream, *trace, *json);
       if (!program->empty()) return plan_program(cmd, *spec, *program, *json);
       validate(*spec, models::load_default_robot());
       closed_loop::require_models(*spec);
@@ -129,15 +142,6 @@ closed_loop::CampaignOptions campaign_options(const PlanGridOptions& o) {
   return campaign;
 }
 
-void print_plan_grid(const nlohmann::json& summary, const std::string& out) {
-  for (const auto& [name, s] : summary["planners"].items())
-    std::printf("%s: %d of %d reached, %d stops, time ratio mean %.4f max %.4f, final error max %.2e, cycle p99 max %.1f us\n",
-                name.c_str(), s["reached"].get<int>(), s["runs"].get<int>(), s["stops"].get<int>(),
-                s["time_ratio_mean"].get<double>(), s["time_ratio_max"].get<double>(),
-                s["final_error_max"].get<double>(), s["cycle_us_p99_max"].get<double>());
-  std::printf("plan-grid: %s/runs.csv and %s/tables.md\n", out.c_str(), out.c_str());
-}
-
 }  // namespace
 
 void register_plan_grid(CLI::App& app) {
@@ -149,7 +153,7 @@ void register_plan_grid(CLI::App& app) {
     guarded("plan-grid", [&] {
       const nlohmann::json summary = closed_loop::run_plan_grid(campaign_options(*o), o->out, o->split);
       if (o->json) std::cout << summary.dump() << std::endl;
-      else print_plan_grid(summary, o->out);
+      else std::printf("%s", closed_loop::describe_plan_grid(summary, o->out).c_str());
     });
   });
 }

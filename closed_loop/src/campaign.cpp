@@ -293,7 +293,7 @@ std::vector<CampaignRun> campaign_runs(const models::RobotDescription& robot, co
   const std::optional<models::LoadData>& tool = o.spec.motion.tool;
   const std::vector<double> test_payloads = tool ? std::vector<double>{tool->mass} : limiter::DatasetOptions().test_payloads;
   for (app::PlannerKind planner : o.planners) {
-    const std::vector<double> q2s = planner == app::PlannerKind::kSafeBrake ? std::vector<double>{0} : o.q2s;
+    const std::vector<double> q2s = app::plans_from_limits(planner) ? std::vector<double>{0} : o.q2s;
     for (double q2 : q2s) {
       std::mt19937_64 rng(o.offgrid_seed);  // the same motions for every planner and Q2
       if (o.split == Split::kSync) {

@@ -194,7 +194,7 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
   m.ptp_profile = record_profile(robot, spec.motion, m.start, m.target);
   m.ptp_time = (m.ptp_profile.size() - 1) * kCycle;
-  if (spec.planner == PlannerKind::kSafeBrake && spec.bounds == BoundsKind::kOracle) {
+  if (plans_from_limits(spec.planner) && spec.bounds == BoundsKind::kOracle) {
     // The truth's own Limiter: a yardstick that knows what no real cell tells.
     auto truth = std::make_shared<sim::Truth>(spec.motion.truth, robot,
                                               sim::declared_payload(spec.motion));

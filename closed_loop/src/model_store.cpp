@@ -248,7 +248,7 @@ ClosedLoopModels closed_loop_models(const app::ClosedLoopSpec& spec) {
   ClosedLoopModels m;
   m.learning.model = spec.model_dir;
   m.learning.data = spec.data;
-  m.envelope = spec.planner == app::PlannerKind::kSafeBrake;
+  m.envelope = app::plans_from_limits(spec.planner);
   if (!m.envelope) m.kinds = "xgb_conservative";
   if (spec.bounds == app::BoundsKind::kOracle) return m;
   for (int axis = 0; axis < models::kAxes; ++axis) {

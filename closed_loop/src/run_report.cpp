@@ -106,6 +106,20 @@ nlohmann::json plan_program(const models::RobotDescription& robot, const std::st
   return program_loop_json(app::run_program_closed_loop(robot, program, spec));
 }
 
+std::string describe_plan_grid(const nlohmann::json& summary, const std::string& out) {
+  std::string text;
+  char line[512];
+  for (const auto& [name, s] : summary["planners"].items()) {
+    std::snprintf(line, sizeof line,
+                  "%s: %d of %d reached, %d stops, time ratio mean %.4f max %.4f, final error max %.2e, cycle p99 max %.1f us\n",
+                  name.c_str(), s["reached"].get<int>(), s["runs"].get<int>(), s["stops"].get<int>(),
+                  s["time_ratio_mean"].get<double>(), s["time_ratio_max"].get<double>(), s["final_error_max"].get<double>(),
+                  s["cycle_us_p99_max"].get<double>());
+    text += line;
+  }
+  return text + "plan-grid: " + out + "/runs.csv and " + out + "/tables.md\n";
+}
+
 std::string describe_program_loop(const nlohmann::json& s) {
   char line[512];
   std::string text;
@@ -278,7 +292,7 @@ std::string grid_cell(bool ours, const std::vector<const CampaignRun*>& here) {
 std::string group_tables(const std::string& name, const std::vector<const CampaignRun*>& group,
                          const CampaignOptions& campaign) {
   const std::vector<int> table_axes = campaign.split == Split::kSync ? std::vector<int>{-1} : campaign.axes;
-  const bool ours = name == app::to_string(app::PlannerKind::kSafeBrake);
+  const bool ours = name == app::to_string(app::PlannerKind::kSafeBrake) || name == app::to_string(app::PlannerKind::kFollow);
   std::string md;
   for (int axis : table_axes) {
     std::vector<const CampaignRun*> mine;
@@ -313,7 +327,7 @@ json write_campaign_report(const std::string& out, const CampaignOptions& campai
   std::map<std::string, std::vector<const CampaignRun*>> groups;
   for (const CampaignRun& r : runs) {
     std::string name = app::to_string(r.planner);
-    if (r.planner != app::PlannerKind::kSafeBrake) name += " Q2=" + std::to_string(static_cast<long>(r.q2));
+    if (!app::plans_from_limits(r.planner)) name += " Q2=" + std::to_string(static_cast<long>(r.q2));
     groups[name].push_back(&r);
   }
   for (const auto& [name, group] : groups) {

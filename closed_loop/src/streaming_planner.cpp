@@ -84,6 +84,42 @@ class PredictedBounds final : public planner::BoundsSource {
 };
 
 
+// The learned envelope of a motion that may run either way from its start: an
+// envelope is per motion, and which way an axis moves decides which of its
+// accelerations is the one towards the target and which the braking one (with
+// gravity, they differ). Both motions are programmed, the smaller limits hold.
+class BothWaysLimiter final : public limiter::Limiter {
+ public:
+  BothWaysLimiter(std::unique_ptr<limiter::Limiter> one, std::unique_ptr<limiter::Limiter> other,
+                  const models::RobotDescription& robot)
+      : one_(std::move(one)), other_(std::move(other)) {
+    for (int i = 0; i < kAxes; ++i) lower_[i] = robot.axes[i].lower, upper_[i] = robot.axes[i].upper;
+  }
+  limiter::Status begin_motion(const JointVector& start, const JointVector& target) override {
+    JointVector mirror;
+    for (int i = 0; i < kAxes; ++i) mirror[i] = std::clamp(2 * start[i] - target[i], lower_[i], upper_[i]);
+    const limiter::Status st = one_->begin_motion(start, target);
+    return st != limiter::Status::kOk ? st : other_->begin_motion(start, mirror);
+  }
+  limiter::Status limits(const limiter::LimiterInput& state, limiter::Limits* out) override {
+    limiter::Limits second;
+    if (const limiter::Status st = one_->limits(state, out); st != limiter::Status::kOk) return st;
+    if (const limiter::Status st = other_->limits(state, &second); st != limiter::Status::kOk) return st;
+    for (int i = 0; i < kAxes; ++i) {
+      limiter::AxisLimits& l = out->axis[i];
+      const limiter::AxisLimits& m = second.axis[i];
+      l = {std::min(l.velocity, m.velocity), std::min(l.accel_pos, m.accel_pos), std::min(l.accel_neg, m.accel_neg),
+           std::min(l.jerk, m.jerk)};
+    }
+    return limiter::Status::kOk;
+  }
+  const char* name() const override { return "learned, both ways"; }
+
+ private:
+  std::unique_ptr<limiter::Limiter> one_, other_;
+  JointVector lower_{}, upper_{};
+};
+
 }  // namespace
 
 std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
@@ -177,7 +213,7 @@ JointVector wire_correction(const JointVector& start, const JointVector& command
 }
 
 struct StreamingPlanner::Parts {
-  std::unique_ptr<limiter::LearnedLimiter> envelope;
+  std::unique_ptr<limiter::Limiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
   std::unique_ptr<planner::Planner> plan;
   planner::InputParameter in;
@@ -191,7 +227,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   Parts& p = *parts_;
   p.plan = make_planner(spec, &robot);
   p.follows = spec.planner == PlannerKind::kFollow;
-  const bool ours = spec.planner == PlannerKind::kSafeBrake || spec.planner == PlannerKind::kFollow;
+  const bool ours = plans_from_limits(spec.planner);
   const models::Payload payload = sim::declared_payload(spec.motion);
   const JointVector& start_ = motion_.start;
   const JointVector& target_ = motion_.target;
@@ -206,7 +242,13 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
     if (spec.bounds == BoundsKind::kOracle) {
       p.source = std::make_unique<planner::LimiterBounds>(*motion_.truth_limiter);
     } else {
-      p.envelope = std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
+      auto learned = [&] {
+        return std::make_unique<limiter::LearnedLimiter>(robot, payload, limiter::load_envelope_set(spec.model_dir));
+      };
+      if (motion_.both_ways)
+        p.envelope = std::make_unique<BothWaysLimiter>(learned(), learned(), robot);
+      else
+        p.envelope = learned();
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
     }
   } else if (spec.bounds == BoundsKind::kOracle) {

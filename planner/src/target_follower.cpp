@@ -19,29 +19,41 @@ Axis1 advance(const Axis1& x, double jerk, double t) {
   return {x.q + x.v * t + x.a * t * t / 2 + jerk * t * t * t / 6, x.v + x.a * t + jerk * t * t / 2, x.a + jerk * t};
 }
 
-// Braking against + motion at jerk j and deceleration limit a_brake: the highest
-// position reached. The deceleration is built up at full jerk, held, and ramped
-// out so that the velocity reaches 0 with it; with too little velocity left for
-// that (already decelerating hard), it is ramped out at once and the axis turns
-// while still decelerating.
-double stop_up(double q, double v, double a, double j, double a_brake, double* duration) {
-  if (duration) *duration = 0;
+// Braking against + motion at jerk j and deceleration limit a_brake: the
+// deceleration is built up at full jerk, held, and ramped out so that the
+// velocity reaches 0 with it; with too little velocity left for that (already
+// decelerating hard), it is ramped out at once and the axis turns while still
+// decelerating. Up to three pieces of constant jerk; none when it does not move up.
+struct Braking {
+  double jerk[3] = {0, 0, 0}, time[3] = {0, 0, 0};
+  int pieces = 0;
+  double duration() const { return time[0] + time[1] + time[2]; }
+};
+Braking braking_up(double v, double a, double j, double a_brake) {
+  Braking b;
   const double peak = v + a * a / (2 * j);  // the velocity once a positive a is ramped out
-  if ((v <= 0 && a <= 0) || (a > 0 && peak <= 0)) return q;
+  if ((v <= 0 && a <= 0) || (a > 0 && peak <= 0)) return b;
   if (a < 0 && v < a * a / (2 * j)) {
-    const double t = (-a - std::sqrt(a * a - 2 * j * v)) / j;  // where j t^2/2 + a t + v first reaches 0
-    if (duration) *duration = t;
-    return advance({q, v, a}, j, t).q;
+    b.jerk[0] = j, b.time[0] = (-a - std::sqrt(a * a - 2 * j * v)) / j;  // where j t^2/2 + a t + v first reaches 0
+    b.pieces = 1;
+    return b;
   }
   // v + a^2/2j is what the manoeuvre must remove: a_p^2/j ramping in and out, a_p t2 held.
   const double limit = std::max(a_brake, -a);  // an a past the limit is not made worse
   double a_p = std::sqrt(peak * j), hold = 0;
   if (peak >= limit * limit / j) a_p = limit, hold = (peak - limit * limit / j) / limit;
-  const double t1 = (a + a_p) / j, t3 = a_p / j;
-  Axis1 x = advance({q, v, a}, -j, t1);
-  x = advance(x, 0, hold);
-  x = advance(x, j, t3);
-  if (duration) *duration = t1 + hold + t3;
+  b.jerk[0] = -j, b.time[0] = (a + a_p) / j;
+  b.jerk[1] = 0, b.time[1] = hold;
+  b.jerk[2] = j, b.time[2] = a_p / j;
+  b.pieces = 3;
+  return b;
+}
+
+double stop_up(double q, double v, double a, double j, double a_brake, double* duration) {
+  const Braking b = braking_up(v, a, j, a_brake);
+  if (duration) *duration = b.duration();
+  Axis1 x{q, v, a};
+  for (int k = 0; k < b.pieces; ++k) x = advance(x, b.jerk[k], b.time[k]);
   return std::max(q, x.q);
 }
 
@@ -97,16 +109,31 @@ double lowest_stop(double q, double v, double a, const AxisPlanLimits& l, double
   return -stop_up(-q, -v, -a, l.j, l.a_pos, duration);
 }
 
-double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l) {
+double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l, double tolerance) {
   constexpr double kStep = 1e-5, kLongest = 60;
   Axis1 s{x.q, x.v, x.a};
+  double outside = 0;  // the last time it was farther than `tolerance`
   for (double t = 0; t < kLongest; t += kStep) {
+    if (std::abs(s.q - target) > tolerance) outside = t;
     // On the switching curve (braking now stops exactly on the target) what is
-    // left is the braking manoeuvre, known in closed form.
-    double braking = 0;
+    // left is the braking manoeuvre, in closed form: walked through for the
+    // tolerance band, which it enters once and for all.
     const bool up = s.v + s.a * std::abs(s.a) / (2 * l.j) >= 0;
-    const double stop = up ? highest_stop(s.q, s.v, s.a, l, &braking) : lowest_stop(s.q, s.v, s.a, l, &braking);
-    if (std::abs(stop - target) < 1e-9) return t + braking;
+    const double stop = up ? highest_stop(s.q, s.v, s.a, l) : lowest_stop(s.q, s.v, s.a, l);
+    if (std::abs(stop - target) < 1e-9) {
+      const double sign = up ? 1 : -1;
+      const Braking b = braking_up(sign * s.v, sign * s.a, l.j, up ? l.a_neg : l.a_pos);
+      Axis1 m{sign * s.q, sign * s.v, sign * s.a};
+      double u = t;
+      for (int k = 0; k < b.pieces; ++k)
+        for (double done = 0; done < b.time[k]; done += kStep) {
+          const double step = std::min(kStep, b.time[k] - done);
+          m = advance(m, b.jerk[k], step);
+          u += step;
+          if (std::abs(sign * m.q - target) > tolerance) outside = u;
+        }
+      return tolerance > 0 ? outside : t + b.duration();
+    }
     s = advance(s, greedy_jerk(s, target, l, kStep, -kInf, kInf, 50), kStep);
   }
   return kLongest;

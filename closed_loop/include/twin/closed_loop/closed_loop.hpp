@@ -28,6 +28,11 @@ nlohmann::json kuka_pose(const models::JointVector& q);
 // --planner: ours (safe-brake; follow, for a target that moves), or the thesis's
 // one-step and horizon problems.
 enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon, kFollow };
+// Ours ask the Limiter's limits (the learned envelope, or the truth's for
+// --bounds oracle); the thesis's ask the next-sample model, and take a Q2.
+inline bool plans_from_limits(PlannerKind planner) {
+  return planner == PlannerKind::kSafeBrake || planner == PlannerKind::kFollow;
+}
 // --bounds: where the planner's bounds come from (see closed_loop.cpp).
 enum class BoundsKind { kOracle, kArtificial, kReal };
 // The option's text, once, at option time: throws std::invalid_argument naming
@@ -123,6 +128,10 @@ struct PlannedMotion {
   double ptp_time = 0;                       // s, its duration: the yardstick of time ratios
   limiter::Limiter* truth_limiter = nullptr;  // the truth's Limiter: safe-brake's oracle bounds
   std::shared_ptr<void> owner;               // keeps truth_limiter alive
+  // A target that moves may lie on either side of the start: the learned
+  // envelope is then asked for start -> target and for its mirror image about the
+  // start, and the smaller limits of the two hold (follow).
+  bool both_ways = false;
 };
 // On the twin: sim::validate's start and target (refused when the motion has
 // length zero), the PTP recorded under spec.motion.truth (the twin's Limiter, which its monitor

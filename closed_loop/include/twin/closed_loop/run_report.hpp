@@ -58,6 +58,8 @@ nlohmann::json write_campaign_report(const std::string& out, const CampaignOptio
 // `twin plan-grid`: checks every planner's options, makes the models current
 // (training them is a step of the campaign's), runs the campaign with progress on
 // stderr and writes its report. Throws naming the first run that failed.
+// Its lines for a terminal: per planner the runs reached, stops, time ratios.
+std::string describe_plan_grid(const nlohmann::json& summary, const std::string& out);
 nlohmann::json run_plan_grid(const CampaignOptions& campaign, const std::string& out, const std::string& split_label);
 
 }  // namespace twin::closed_loop

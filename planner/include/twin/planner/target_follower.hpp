@@ -62,8 +62,9 @@ double lowest_stop(double q, double v, double a, const AxisPlanLimits& l, double
 // (no software limits): the follower's own policy in continuous time (10 us
 // steps, the landing replaced by the switching curve), which is the bang-bang
 // policy a single jerk-limited axis has as its time-optimal control. A yardstick
-// for settling times; seconds.
-double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l);
+// for settling times; seconds until it is within `tolerance` of the target for
+// good (0: on it, at rest).
+double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l, double tolerance = 0);
 
 class TargetFollower final : public Planner {
  public:

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# twin plan --target-stream: the three shipped streams (a sine that stops where
+# it is fastest, a step that reverses mid-motion, a ramp that stops) in closed
+# loop against the twin, one seed each (README: ten); the trace follows the
+# stream; bad stream files and options are refused in one line, nothing written.
+set -u
+twin="$1"
+streams="$2"
+dir="$(mktemp -d)"
+trap 'rm -rf "$dir"' EXIT
+source "$(dirname "$0")/support/check.sh"
+pose=0,-90,90,0,-90,0,-4000
+
+for stream in sine reversing_step stopping; do
+  "$twin" plan --target-stream "$streams/$stream.csv" --start-pose $pose --seed 2 --json --trace "$dir/$stream.trace.csv" \
+    > "$dir/$stream.json"
+  check "$stream: settled, no stop, within the limits, every axis settles no sooner than the time-optimal bound" python3 -c "
+import json; s = json.load(open('$dir/$stream.json'))
+assert s['settled'] and s['stops'] == 0 and s['max_limit_ratio'] < 1, s
+assert s['final_error'] < 1e-3, s
+for a in s['axes']:
+    assert 0 < a['settle_bound_s'] <= a['settle_command_s'] + 1e-9 <= a['settle_measured_s'] + 1e-9, a
+    assert a['settle_command_s'] < 1.5 * a['settle_bound_s'] + 0.05, a
+    assert a['command_error_rms'] <= a['command_error_max'], a"
+  # The trace's target column is the stream's at each row: it moves.
+  check "$stream: the trace's target moves with the stream" python3 -c "
+import csv
+rows = [r for r in csv.DictReader(l for l in open('$dir/$stream.trace.csv') if not l.startswith('#'))]
+targets = {round(float(r['target']), 3) for r in rows}
+assert len(targets) >= 2, targets"
+done
+check "sine: two axes in the summary" python3 -c "
+import json; s = json.load(open('$dir/sine.json')); assert [a['axis'] for a in s['axes']] == ['A1', 'A3'], s"
+"$twin" plan --target-stream "$streams/stopping.csv" --start-pose $pose > "$dir/stopping.txt"
+check "a terminal line per axis" bash -c "grep -q '^  A1: error while it moves' '$dir/stopping.txt' && grep -q '^  A6:' '$dir/stopping.txt'"
+
+# Bad stream files: the file and line named, exit != 0, no trace written.
+bad_stream() {  # bad_stream NAME EXPECTED TEXT
+  printf '%b' "$3" > "$dir/bad.csv"
+  rm -f "$dir/t.csv"
+  fails_in_one_line "$1" "$2" "$twin" plan --target-stream "$dir/bad.csv" --start-pose $pose --trace "$dir/t.csv"
+  check "$1: no trace" test ! -e "$dir/t.csv"
+}
+bad_stream "no header" "bad.csv line 1: expected the header" "0,1\n"
+bad_stream "unknown axis" "unknown axis \"A9\"" "t,A9\n0,1\n"
+bad_stream "short row" "bad.csv line 3: expected 2 fields, got 1" "t,A1\n0,1\n1\n"
+bad_stream "time going back" "bad.csv line 4, t: 0.5 s is before the row above (1 s)" "t,A1\n0,1\n1,2\n0.5,3\n"
+bad_stream "not a number" "bad.csv line 2, A1: expected a finite number" "t,A1\n0,inf\n"
+bad_stream "past the software limits" "bad.csv line 2, A1: 200 deg is outside the software limits" "t,A1\n0,200\n"
+bad_stream "no rows" "the header is not followed by any row" "t,A1\n"
+fails_in_one_line "a missing stream file" "nothing.csv" "$twin" plan --target-stream "$dir/nothing.csv"
+for option in "--joint A2" "--target 10" "--planner thesis-horizon" "--recording $dir/r.csv" "--program x.json"; do
+  fails_in_one_line "$option beside a stream" "not with --target-stream" \
+    "$twin" plan --target-stream "$streams/stopping.csv" $option
+done
+
+echo "target_stream_test: $passes passed, $failures failed"
+test "$failures" -eq 0
