@@ -26,7 +26,7 @@ add_test(NAME cells_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_test.sh 
 add_test(NAME mismatched_truth_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mismatched_truth_test.sh $<TARGET_FILE:twin>)
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
 add_test(NAME target_stream_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/target_stream_test.sh $<TARGET_FILE:twin>
-  ${CMAKE_CURRENT_SOURCE_DIR}/streams)
+  ${PROJECT_SOURCE_DIR}/examples/streams)
 set_tests_properties(cli_test cells_test mismatched_truth_test target_stream_test PROPERTIES FIXTURES_REQUIRED models)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.
 add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>

@@ -18,6 +18,7 @@ struct BenchOptions {
   double robustness_spread = 0.15;
   int predictions = 20000;
   LearningOptions learn;
+  std::string streams = "examples/streams";
   bool json = false;
 };
 
@@ -35,6 +36,7 @@ nlohmann::json run_bench(const BenchOptions& o, CLI::App* cmd) {
   if (o.predictions < 1) throw std::invalid_argument("--predictions: expected >= 1");
   if (!o.robustness && (cmd->count("--robustness-cells") || cmd->count("--robustness-spread")))
     throw std::invalid_argument("--robustness-cells, --robustness-spread: only with --robustness");
+  if (!o.planner && cmd->count("--streams")) throw std::invalid_argument("--streams: only with --planner");
   if (o.robustness) benchmarks::robustness_options(o.robustness_cells, o.robustness_spread);
   std::FILE* report = o.json ? nullptr : stdout;
   const models::RobotDescription robot = models::load_default_robot();
@@ -45,7 +47,8 @@ nlohmann::json run_bench(const BenchOptions& o, CLI::App* cmd) {
     summary["learning"] = benchmarks::learning(
         {o.learn.data_dirs(), parse_joints(o.learn.joints), o.learn.dataset_options(), o.learn.training, o.predictions},
         report);
-  if (o.planner) summary["planner"] = benchmarks::planner(robot, bench_spec({0, 1, 2, 3, 4, 5, 6}), test_payloads, report);
+  if (o.planner)
+    summary["planner"] = benchmarks::planner(robot, bench_spec({0, 1, 2, 3, 4, 5, 6}), test_payloads, o.streams, report);
   if (o.rsi) summary["rsi"] = benchmarks::rsi(robot, bench_spec({0}), test_payloads, report);
   if (o.robustness)
     summary["robustness"] =
@@ -64,7 +67,8 @@ void register_bench(CLI::App& app) {
                 "also time training every model on the whole grid of each axis, and single predictions");
   cmd->add_flag("--planner", o->planner,
                 "also time safe-brake's cycle (bounds included) in closed loop: the test split's single-axis motions, "
-                "and 7-axis motions");
+                "and 7-axis motions; and follow's after the --streams");
+  cmd->add_option("--streams", o->streams, "--planner: target streams (*.csv) for follow")->capture_default_str();
   cmd->add_flag("--rsi", o->rsi,
                 "also time the RSI client's cycle over loopback UDP: receive, parse, plan, write, send (A1, the 8 test "
                 "split motions)");

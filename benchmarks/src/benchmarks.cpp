@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "twin/closed_loop/campaign.hpp"
+#include "twin/closed_loop/target_loop.hpp"
 #include "twin/closed_loop/sensor_client.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/reference_limiter.hpp"
@@ -201,8 +202,8 @@ nlohmann::json learning(const LearningBench& bench, std::FILE* report) {
 }
 
 nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSpec& base,
-                       const std::vector<double>& test_payloads, std::FILE* report) {
-  std::vector<double> one_axis, seven_axes;
+                       const std::vector<double>& test_payloads, const std::string& streams, std::FILE* report) {
+  std::vector<double> one_axis, seven_axes, following;
   for (int axis = 0; axis < models::kAxes; ++axis)
     for (const std::string& pose : sim::pose_names())
       for (double payload : test_payloads) {
@@ -220,15 +221,32 @@ nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSp
     spec.motion.target_kuka = {0, -100, 90, -90, -60, 90, -3000};
     pool_cycles(robot, spec, &seven_axes);
   }
-  const Percentiles a = percentiles(one_axis), b = percentiles(seven_axes);
+  // follow after the shipped target streams, from the pose they are written for.
+  std::vector<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(streams))
+    if (entry.path().extension() == ".csv") files.push_back(entry.path().string());
+  if (files.empty()) throw std::invalid_argument("--streams " + streams + ": no .csv target stream there");
+  std::sort(files.begin(), files.end());
+  for (const std::string& file : files) {
+    ClosedLoopSpec spec = base;
+    spec.motion.start_pose_kuka = {0, -90, 90, 0, -90, 0, -4000};
+    const closed_loop::TargetStreamResult r =
+        closed_loop::run_target_stream(robot, spec, closed_loop::read_target_stream(robot, file));
+    following.insert(following.end(), r.loop.cycle_us.begin(), r.loop.cycle_us.end());
+  }
+  const Percentiles a = percentiles(one_axis), b = percentiles(seven_axes), c = percentiles(following);
   if (report) {
     std::fprintf(report, "safe-brake cycle incl. bounds, 1 axis (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  one_axis.size(), a.p50, a.p99, a.max);
     std::fprintf(report, "safe-brake cycle incl. bounds, 7 axes (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  seven_axes.size(), b.p50, b.p99, b.max);
+    std::fprintf(report,
+                 "follow cycle incl. bounds, %zu target streams (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                 files.size(), following.size(), c.p50, c.p99, c.max);
   }
   return {{"one_axis", {{"cycles", one_axis.size()}, {"p50_us", a.p50}, {"p99_us", a.p99}, {"max_us", a.max}}},
-          {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}}};
+          {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}},
+          {"follow_streams", {{"cycles", following.size()}, {"p50_us", c.p50}, {"p99_us", c.p99}, {"max_us", c.max}}}};
 }
 
 nlohmann::json rsi(const models::RobotDescription& robot, const ClosedLoopSpec& base,
