@@ -82,6 +82,8 @@ void write_recording(const std::string& path, const Recording& r) {
   std::snprintf(buf, sizeof buf, "# speed_percent: %.6g\n", m.speed_percent);
   text += buf;
   if (m.program_steps > 0) text += "# program_steps: " + std::to_string(m.program_steps) + "\n";
+  if (!m.program_step_end_s.empty())
+    text += "# program_step_end_s: " + join(m.program_step_end_s.data(), static_cast<int>(m.program_step_end_s.size()), "%.3f") + "\n";
   text += "# start: " + join(m.start_kuka.data(), models::kAxes, "%.6f") + "\n";
   text += "# target: " + join(m.target_kuka.data(), models::kAxes, "%.6f") + "\n";
   text += "# seed: " + std::to_string(m.seed) + "\n";
@@ -155,6 +157,14 @@ Recording read(const std::string& path, bool header_only) {
         if (!(steps >= 1 && steps == std::floor(steps))) fail(path, n, "program_steps: expected a count >= 1");
         m.program_steps = static_cast<int>(steps);
       }
+      else if (key == "program_step_end_s") {
+        std::istringstream in(value);
+        m.program_step_end_s.clear();
+        for (double t; in >> t;) m.program_step_end_s.push_back(t);
+        if (!in.eof() || m.program_step_end_s.empty() ||
+            !std::is_sorted(m.program_step_end_s.begin(), m.program_step_end_s.end()))
+          fail(path, n, "program_step_end_s: expected a time per step, s, never going back");
+      }
       else if (key == "speed_percent") parse_numbers(path, n, key, value, &m.speed_percent, 1);
       else if (key == "start") parse_numbers(path, n, key, value, m.start_kuka.data(), models::kAxes);
       else if (key == "target") parse_numbers(path, n, key, value, m.target_kuka.data(), models::kAxes);
@@ -175,6 +185,9 @@ Recording read(const std::string& path, bool header_only) {
         fail(path, n, std::string("expected the column line \"") + kColumns + "\" (or with" + kTorqueColumns + ")");
       if (!missing.empty()) fail(path, n, "missing metadata \"# " + missing.front() + ": ...\" before the column line");
       if (!(m.dt_s > 0)) fail(path, n, "dt_s: expected a positive sample time");
+      if (!m.program_step_end_s.empty() && m.program_step_end_s.size() != static_cast<size_t>(m.program_steps))
+        fail(path, n, "program_step_end_s: " + std::to_string(m.program_step_end_s.size()) + " times for " +
+                          std::to_string(m.program_steps) + " program_steps");
       header_done = true;
       if (header_only) return r;
       continue;

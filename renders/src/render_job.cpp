@@ -140,6 +140,13 @@ Motion read_motion(const RenderRequest& o) {
   return m;
 }
 
+// The step of a program's recording a sample at t s (from the first) belongs to,
+// by the steps' end times.
+size_t program_step(const limiter::RecordingMeta& meta, double t) {
+  const std::vector<double>& ends = meta.program_step_end_s;
+  return std::min<size_t>(std::lower_bound(ends.begin(), ends.end(), t - 1e-9) - ends.begin(), ends.size() - 1);
+}
+
 void check_recording_request(const RenderRequest& o) {
   if (o.out.empty() && o.mp4.empty()) throw std::invalid_argument("--out/--mp4: --recording needs a frames folder or an MP4 file");
   if (o.every < 0) throw std::invalid_argument("--every: expected >= 1, got " + std::to_string(o.every));
@@ -186,13 +193,21 @@ nlohmann::json render_recording(const RenderRequest& o) {
   }
   FrameTimer timer;
   char label[192];
+  std::vector<size_t> step_frames(m.rec.meta.program_step_end_s.size(), 0);  // a program's frames per step
   for (size_t n = 0; n < m.frames.size(); ++n) {
     const size_t k = m.frames[n];
     Frame frame;
     frame.q = m.q[k];
     if (o.path) frame.path = path.data(), frame.path_size = k + 1;
-    std::snprintf(label, sizeof label, "%s %s, %g kg\nt = %.2f s", m.axes.c_str(), m.rec.meta.pose.c_str(),
-                  m.rec.meta.payload_kg, m.rec.time_s[k] - m.rec.time_s.front());
+    const double t = m.rec.time_s[k] - m.rec.time_s.front();
+    std::string step;  // a program's frame says its step
+    if (!step_frames.empty()) {
+      const size_t at = program_step(m.rec.meta, t);
+      ++step_frames[at];
+      step = "step " + std::to_string(at + 1) + " of " + std::to_string(step_frames.size()) + ", ";
+    }
+    std::snprintf(label, sizeof label, "%s %s, %g kg\n%st = %.2f s", m.axes.c_str(), m.rec.meta.pose.c_str(),
+                  m.rec.meta.payload_kg, step.c_str(), t);
     if (!o.no_label) frame.label = label;
     const auto t0 = FrameTimer::Clock::now();
     const Image& image = renderer->render(frame);
@@ -210,7 +225,7 @@ nlohmann::json render_recording(const RenderRequest& o) {
   written.keep();
   nlohmann::json axes = nlohmann::json::array();
   for (const std::string& a : sim::split_text(m.axes, ',')) axes.push_back(a);
-  return {{"mode", "recording"},       {"recording", o.recording},
+  nlohmann::json summary = {{"mode", "recording"},       {"recording", o.recording},
           {"frames", m.frames.size()}, {"every", m.every},
           {"fps", m.fps},              {"axes", axes},
           {"camera", camera_name(options.camera)},
@@ -218,6 +233,8 @@ nlohmann::json render_recording(const RenderRequest& o) {
           {"out", o.out},              {"mp4", o.mp4},
           {"render_ms_p50", timer.percentile(0.5)},
           {"render_ms_p95", timer.percentile(0.95)}};
+  if (!step_frames.empty()) summary["step_frames"] = step_frames;
+  return summary;
 }
 
 namespace {

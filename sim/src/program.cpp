@@ -159,6 +159,7 @@ ProgramRun run_program(const models::RobotDescription& robot, const MotionProgra
   m.dt_s = cycle;
   measure_samples(run, start, seed, encoder_noise, &out.recording);
   out.duration_s = out.recording.time_s.back();
+  for (size_t end : out.step_end) m.program_step_end_s.push_back(out.recording.time_s[end] - out.recording.time_s.front());
   // Each step's peaks, from its own samples (the one before it included, so
   // that its first derivative has a neighbour).
   size_t begin = 0;

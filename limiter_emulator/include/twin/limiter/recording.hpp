@@ -37,6 +37,9 @@ struct RecordingMeta {
   // A program's recording (twin record --program): its number of PTP steps; 0
   // for one PTP start -> target -> start, the only kind the learner takes.
   int program_steps = 0;
+  // When each step ended, s from the first sample ("# program_step_end_s: ..."),
+  // one per step: what labels a program's frames by step. Empty in older files.
+  std::vector<double> program_step_end_s;
   models::JointVector start_kuka{};
   models::JointVector target_kuka{};
   unsigned long long seed = 0;

@@ -36,7 +36,8 @@ struct Interrupted : std::runtime_error {
 };
 
 // A recording's motion as PNG frames (out) and/or an MP4; returns the summary
-// (frames, every, fps, the moving axes the labels name, render times).
+// (frames, every, fps, the moving axes the labels name, render times). A
+// program's recording labels each frame with its step; step_frames: frames per step.
 nlohmann::json render_recording(const RenderRequest& request);
 // A still of every thesis pose into out, with index.json; returns the summary.
 nlohmann::json render_poses(const RenderRequest& request);
