@@ -36,9 +36,10 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) 
 
 namespace {
 
-void plan_program(const CLI::App* cmd, const ClosedLoopSpec& spec, const std::string& file, bool json) {
-  refuse_beside_program(cmd, {"--trace", "--recording"});
-  const nlohmann::json summary = closed_loop::plan_program(models::load_default_robot(), file, spec);
+void plan_program(const CLI::App* cmd, const ClosedLoopSpec& spec, const std::string& file, bool json,
+                  const closed_loop::ProgramOutputs& files) {
+  refuse_beside_program(cmd, {});
+  const nlohmann::json summary = closed_loop::plan_program(models::load_default_robot(), file, spec, files);
   if (json) std::cout << summary.dump() << std::endl;
   else std::printf("%s", closed_loop::describe_program_loop(summary).c_str());
 }
@@ -64,7 +65,7 @@ void register_plan(CLI::App& app) {
     guarded("plan", [&] {
       finish_motion_options(motion);
       take_motion(*motion, spec);
-      if (!program->empty()) return plan_program(cmd, *spec, *program, *json);
+      if (!program->empty()) return plan_program(cmd, *spec, *program, *json, {*trace, *recording});
       validate(*spec, models::load_default_robot());
       closed_loop::require_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);

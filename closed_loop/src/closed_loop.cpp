@@ -184,6 +184,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   StreamingPlanner plan(robot, spec);
   const sim::JointVector start = plan.start(), target = plan.target();
   const std::vector<int>& axes = spec.motion.joints;
+  const std::vector<int>& traced = spec.trace_axes.empty() ? axes : spec.trace_axes;
   const models::Payload payload = sim::declared_payload(spec.motion);
   ClosedLoopResult out;
   out.ptp_time = plan.ptp_time();
@@ -251,8 +252,8 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
   out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
-  trace_commands(commands, target, axes, judge.get(), &out);
-  trace_braking(braking, target, axes, executed_cycles, judge.get(), &out);
+  trace_commands(commands, target, traced, judge.get(), &out);
+  trace_braking(braking, target, traced, executed_cycles, judge.get(), &out);
   const Percentiles p = percentiles(cycle_us);
   out.cycle_us_p50 = p.p50;
   out.cycle_us_p99 = p.p99;
@@ -264,22 +265,12 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
 ProgramLoopResult run_program_closed_loop(const models::RobotDescription& robot, const sim::MotionProgram& program,
                                           const ClosedLoopSpec& base) {
   ProgramLoopResult out;
+  out.axes = program.moving_axes();
   models::JointVector from = program.start_kuka;
   for (size_t k = 0; k < program.steps.size(); ++k) {
-    const sim::ProgramStep& step = program.steps[k];
     ClosedLoopSpec spec = base;
-    sim::ExperimentSpec& m = spec.motion;
-    m.joints.clear();
-    m.target_kuka.clear();
-    for (int i = 0; i < kAxes; ++i)
-      if (std::abs(step.target_kuka[i] - from[i]) > 1e-9) m.joints.push_back(i), m.target_kuka.push_back(step.target_kuka[i]);
-    if (m.joints.empty()) continue;  // a wait only
-    m.start_pose_kuka.assign(from.begin(), from.end());
-    m.start_kuka.clear();
-    m.pose = "program";
-    m.tool = program.tool;
-    m.payload_kg = program.tool ? program.tool->mass : program.payload_kg;
-    m.disc_offset_m = 0;
+    if (!program_step_motion(program, k, from, &spec.motion)) continue;  // a wait only
+    spec.trace_axes = out.axes;
     ClosedLoopResult r = run_closed_loop(robot, spec);
     out.planned_s += r.time_to_target;
     out.ptp_s += r.ptp_time;
@@ -288,15 +279,20 @@ ProgramLoopResult run_program_closed_loop(const models::RobotDescription& robot,
     out.steps.push_back(std::move(r));
     out.step_index.push_back(static_cast<int>(k));
     if (!reached) return out;
-    from = step.target_kuka;
+    from = program.steps[k].target_kuka;
   }
   out.reached = out.stops == 0;
-  // The controller's own run of the program: its motion time, rests taken out.
-  const sim::ProgramRun own = sim::run_program(robot, program, base.motion.truth, base.motion.seed, 0);
-  double rests = sim::ProgramOptions().rest_cycles * own.recording.meta.dt_s;
-  for (const sim::ProgramStep& s : program.steps) rests += std::lround(s.wait_s / own.recording.meta.dt_s) * own.recording.meta.dt_s;
-  out.controller_program_s = own.duration_s - rests;
+  out.controller_program_s = controller_program_time(robot, program, base.motion.truth, base.motion.seed);
   return out;
+}
+
+double controller_program_time(const models::RobotDescription& robot, const sim::MotionProgram& program,
+                               const sim::TruthSpec& truth, std::uint64_t seed) {
+  const sim::ProgramRun own = sim::run_program(robot, program, truth, seed, 0);
+  const double dt = own.recording.meta.dt_s;
+  double rests = sim::ProgramOptions().rest_cycles * dt;
+  for (const sim::ProgramStep& s : program.steps) rests += std::lround(s.wait_s / dt) * dt;
+  return own.duration_s - rests;
 }
 
 }  // namespace twin::app

@@ -16,6 +16,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A file the user named is never written over: refused before the run.
+void refuse_existing(const std::string& option, const std::string& path) {
+  if (!path.empty() && fs::exists(path)) throw std::invalid_argument(option + " " + path + ": exists, not overwritten");
+}
+
 nlohmann::json peaks_json(const limiter::ProfilePeaks& p) {
   return {{"axis", models::axis_name(p.axis)}, {"units", models::is_linear(p.axis) ? "mm" : "deg"},
           {"max_abs_v", p.max_abs_v}, {"max_abs_a", p.max_abs_a}, {"max_abs_j", p.max_abs_j}};
@@ -98,12 +103,17 @@ nlohmann::json program_loop_json(const app::ProgramLoopResult& r) {
   return s;
 }
 
-nlohmann::json plan_program(const models::RobotDescription& robot, const std::string& file, const app::ClosedLoopSpec& spec) {
+nlohmann::json plan_program(const models::RobotDescription& robot, const std::string& file, const app::ClosedLoopSpec& spec,
+                            const ProgramOutputs& files) {
+  refuse_existing("--trace", files.trace);
+  refuse_existing("--recording", files.recording);
   const sim::MotionProgram program = sim::read_program(file, robot);
   app::ClosedLoopSpec axes = spec;
   axes.motion.joints = program.moving_axes();
   require_models(axes);
-  return program_loop_json(app::run_program_closed_loop(robot, program, spec));
+  const app::ProgramLoopResult r = app::run_program_closed_loop(robot, program, spec);
+  write_program_outputs(r, program, spec.motion, files);
+  return program_loop_json(r);
 }
 
 std::string describe_program_loop(const nlohmann::json& s) {
@@ -175,47 +185,51 @@ json closed_loop_json(const ClosedLoopResult& r) {
           {"final_position", kuka_pose(r.final_position)}};
 }
 
+using app::axes_list;
+
 namespace {
 
-std::string axes_list(const std::vector<int>& axes) {
-  std::string list;
-  for (int axis : axes) list += (list.empty() ? "" : ",") + std::string(models::axis_name(axis));
-  return list;
-}
-
-}  // namespace
-
-void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+// Runs one after another (a program's steps) as one recording: their measured
+// positions, a sample a cycle, and the motion's tool.
+limiter::Recording run_recording(const std::vector<const ClosedLoopResult*>& runs, const sim::ExperimentSpec& motion,
+                                 const std::vector<int>& axes) {
   limiter::Recording rec;
-  rec.meta.joints = axes_list(motion.joints);
+  rec.meta.joints = axes_list(axes);
   rec.meta.pose = motion.pose;
-  rec.meta.payload_kg = motion.payload_kg;
+  sim::describe_tool(motion.tool, motion.payload_kg, motion.disc_offset_m, &rec.meta);
   rec.meta.seed = motion.seed;
   rec.meta.limiter = "closed loop (safe-brake)";
-  for (size_t k = 0; k < r.positions.size(); ++k) {
-    models::JointVector q;
-    for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, r.positions[k][i]);
-    rec.time_s.push_back(k * rec.meta.dt_s);
-    rec.position_kuka.push_back(q);
-  }
+  for (const ClosedLoopResult* r : runs)
+    for (const models::JointVector& position : r->positions) {
+      models::JointVector q;
+      for (int i = 0; i < models::kAxes; ++i) q[i] = models::to_kuka(i, position[i]);
+      rec.time_s.push_back(rec.time_s.size() * rec.meta.dt_s);
+      rec.position_kuka.push_back(q);
+    }
   rec.meta.start_kuka = rec.position_kuka.front();
   rec.meta.target_kuka = rec.position_kuka.back();
-  limiter::write_recording(path, rec);
+  return rec;
 }
 
-void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+// The trace's comment lines and column line; a program's (`program`) has a step
+// column after t.
+std::string trace_head(const std::vector<int>& axes, const sim::ExperimentSpec& motion, bool reached, bool program) {
   // The first moving axis keeps the plain column names trace.gp plots.
-  std::string header = "t,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop,braking";
-  for (size_t i = 1; i < motion.joints.size(); ++i)
+  std::string header = program ? "t,step,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop,braking"
+                               : "t,q,v,a,j,q_measured,v_bound,a_upper,a_lower,j_bound,target,stop,braking";
+  for (size_t i = 1; i < axes.size(); ++i)
     for (const char* column : {"q", "v", "a", "j", "q_measured", "v_bound", "a_upper", "a_lower", "j_bound", "target"})
-      header += std::string(",") + models::axis_name(motion.joints[i]) + "_" + column;
-  std::string text = "# twin-trace 1\n# axis: " + std::string(models::axis_name(motion.joints[0])) +
-                     (motion.joints.size() > 1 ? "\n# axes: " + axes_list(motion.joints) : "") +
-                     "\n# pose: " + motion.pose + "\n# payload_kg: " + std::to_string(motion.payload_kg) +
-                     "\n# seed: " + std::to_string(motion.seed) + "\n# reached: " + (r.reached ? "1" : "0") +
-                     "\n# units: KUKA (deg or mm, per s, s^2, s^3); bounds: the true limits at the command\n"
-                     "# braking 1: after a stop, q, v, a, j are the controller's own braking setpoint\n" + header +
-                     "\n";
+      header += std::string(",") + models::axis_name(axes[i]) + "_" + column;
+  return "# twin-trace 1\n# axis: " + std::string(models::axis_name(axes[0])) +
+         (axes.size() > 1 ? "\n# axes: " + axes_list(axes) : "") + "\n# pose: " + motion.pose +
+         "\n# payload_kg: " + std::to_string(motion.payload_kg) + "\n# seed: " + std::to_string(motion.seed) +
+         "\n# reached: " + (reached ? "1" : "0") +
+         "\n# units: KUKA (deg or mm, per s, s^2, s^3); bounds: the true limits at the command\n"
+         "# braking 1: after a stop, q, v, a, j are the controller's own braking setpoint\n" + header + "\n";
+}
+
+// A run's rows, its time shifted by t0; step > 0: a program's step, in its column.
+void trace_rows(const ClosedLoopResult& r, double t0, int step, std::string* text) {
   char cell[320];
   for (const app::TraceRow& row : r.trace) {
     for (size_t i = 0; i < row.axes.size(); ++i) {
@@ -223,16 +237,58 @@ void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::
       std::snprintf(cell, sizeof cell, "%.6f,%.5f,%.4f,%.3f,%.6f,%.5f,%.4f,%.4f,%.3f,%.6f", x.q, x.v, x.a, x.j,
                     x.q_measured, x.v_bound, x.a_upper, x.a_lower, x.j_bound, x.target);
       if (i == 0) {
-        char t[32];
-        std::snprintf(t, sizeof t, "%.3f,", row.t);
-        text += t + std::string(cell) + (row.stop ? ",1" : ",0") + (row.braking ? ",1" : ",0");
+        char t[48];
+        if (step > 0) std::snprintf(t, sizeof t, "%.3f,%d,", t0 + row.t, step);
+        else std::snprintf(t, sizeof t, "%.3f,", t0 + row.t);
+        *text += t + std::string(cell) + (row.stop ? ",1" : ",0") + (row.braking ? ",1" : ",0");
       } else {
-        text += std::string(",") + cell;
+        *text += std::string(",") + cell;
       }
     }
-    text += '\n';
+    *text += '\n';
   }
+}
+
+}  // namespace
+
+void write_run_recording(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  limiter::write_recording(path, run_recording({&r}, motion, motion.joints));
+}
+
+void write_trace(const std::string& path, const ClosedLoopResult& r, const sim::ExperimentSpec& motion) {
+  std::string text = trace_head(motion.joints, motion, r.reached, false);
+  trace_rows(r, 0, 0, &text);
   limiter::write_file_atomically(path, text);
+}
+
+void write_program_outputs(const app::ProgramLoopResult& r, const sim::MotionProgram& program,
+                           const sim::ExperimentSpec& motion, const ProgramOutputs& files) {
+  if (r.steps.empty()) return;
+  std::vector<const ClosedLoopResult*> runs;
+  for (const ClosedLoopResult& step : r.steps) runs.push_back(&step);
+  sim::ExperimentSpec m = motion;
+  app::program_step_motion(program, r.step_index.front(), program.start_kuka, &m);
+  if (!files.trace.empty()) {
+    std::string text = trace_head(r.axes, m, r.reached, true);
+    double t0 = 0;
+    for (size_t k = 0; k < r.steps.size(); ++k) {
+      trace_rows(r.steps[k], t0, r.step_index[k] + 1, &text);
+      t0 += r.steps[k].positions.size() * app::kRsiCycleS;
+    }
+    limiter::write_file_atomically(files.trace, text);
+  }
+  if (!files.recording.empty()) {
+    limiter::Recording rec = run_recording(runs, m, r.axes);
+    // Each step's end, the time of its last sample; a wait-only step ends where the step before it did.
+    rec.meta.program_steps = r.step_index.back() + 1;
+    double end = 0;
+    for (int k = 0, run = 0; k < rec.meta.program_steps; ++k) {
+      if (run < static_cast<int>(r.steps.size()) && r.step_index[run] == k)
+        end += r.steps[run++].positions.size() * rec.meta.dt_s;
+      rec.meta.program_step_end_s.push_back(std::max(0.0, end - rec.meta.dt_s));
+    }
+    limiter::write_recording(files.recording, rec);
+  }
 }
 
 namespace {

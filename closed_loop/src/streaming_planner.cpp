@@ -134,6 +134,12 @@ nlohmann::json kuka_pose(const JointVector& q) {
   return j;
 }
 
+std::string axes_list(const std::vector<int>& axes) {
+  std::string list;
+  for (int axis : axes) list += (list.empty() ? "" : ",") + std::string(models::axis_name(axis));
+  return list;
+}
+
 PlannerKind parse_planner(const std::string& text, const std::string& option) {
   return parse_kind(kPlanners, text, option);
 }
@@ -161,6 +167,22 @@ JointVector wire_correction(const JointVector& start, const JointVector& command
     correction[i] = models::from_kuka(i, models::to_kuka(i, start[i]) + value) - start[i];
   }
   return correction;
+}
+
+bool program_step_motion(const sim::MotionProgram& program, size_t step, const JointVector& from_kuka,
+                         sim::ExperimentSpec* motion) {
+  const sim::ProgramStep& s = program.steps.at(step);
+  motion->joints.clear();
+  motion->target_kuka.clear();
+  for (int i = 0; i < kAxes; ++i)
+    if (std::abs(s.target_kuka[i] - from_kuka[i]) > 1e-9) motion->joints.push_back(i), motion->target_kuka.push_back(s.target_kuka[i]);
+  motion->start_pose_kuka.assign(from_kuka.begin(), from_kuka.end());
+  motion->start_kuka.clear();
+  motion->pose = "program";
+  motion->tool = program.tool;
+  motion->payload_kg = program.tool ? program.tool->mass : program.payload_kg;
+  motion->disc_offset_m = 0;
+  return !motion->joints.empty();
 }
 
 struct StreamingPlanner::Parts {

@@ -24,6 +24,8 @@ inline constexpr double kRsiCycleS = 0.004;
 
 // Axis positions (SI) as {"A1": deg, ..., "E1": mm}, for JSON summaries.
 nlohmann::json kuka_pose(const models::JointVector& q);
+// Axes by name, "A1,A3,E1" (as --joint takes them).
+std::string axes_list(const std::vector<int>& axes);
 
 // --planner: ours, or the thesis's one-step and horizon problems.
 enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon };
@@ -47,7 +49,17 @@ struct ClosedLoopSpec {
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
   int settle_cycles = 50;                // after the last command, before the final error
+  // The axes the trace covers, motion.joints among them (empty: motion.joints): a
+  // program's step traces every axis the program moves, so that its steps make one trace.
+  std::vector<int> trace_axes;
 };
+
+// A program's step `step` as one motion: from `from_kuka` (the pose the last step
+// ended in; every axis) to its target, on the axes it moves, with the program's
+// tool. False for a step that moves no axis (a wait only). Plain data, no twin:
+// the sensor client plans a program's steps with it too.
+bool program_step_motion(const sim::MotionProgram& program, size_t step, const models::JointVector& from_kuka,
+                         sim::ExperimentSpec* motion);
 
 // One cycle of a closed-loop run, for plots (thesis figures 4-2, 5-2, 2-5): per
 // moving axis the command with its derivatives, what the twin measured, and the
@@ -171,6 +183,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
 struct ProgramLoopResult {
   std::vector<ClosedLoopResult> steps;  // per step that moves an axis, in order
   std::vector<int> step_index;          // its place in the program
+  std::vector<int> axes;                // every axis the program moves (each step's trace has them all)
   bool reached = false;                 // every step reached, no stop
   int stops = 0;
   double planned_s = 0;                 // the steps' times to target
@@ -179,5 +192,10 @@ struct ProgramLoopResult {
 };
 ProgramLoopResult run_program_closed_loop(const models::RobotDescription& robot, const sim::MotionProgram& program,
                                           const ClosedLoopSpec& base);
+// s: the controller running the program on `truth`'s cell at the program's speed
+// levels, its rests (the exact-stop rests and the steps' waits) taken out: the
+// yardstick of a program's time ratio.
+double controller_program_time(const models::RobotDescription& robot, const sim::MotionProgram& program,
+                               const sim::TruthSpec& truth, std::uint64_t seed);
 
 }  // namespace twin::app

@@ -26,9 +26,21 @@ std::string describe_plan(const app::ClosedLoopSpec& spec, const app::ClosedLoop
 // speed levels ("program_time_ratio"); and the lines a terminal shows.
 nlohmann::json program_loop_json(const app::ProgramLoopResult& r);
 std::string describe_program_loop(const nlohmann::json& summary);
-// `twin plan --program FILE`: reads it, refuses missing or stale models of its
-// axes, runs it in closed loop and returns program_loop_json.
-nlohmann::json plan_program(const models::RobotDescription& robot, const std::string& file, const app::ClosedLoopSpec& spec);
+// What a program's run writes besides its summary (empty: nothing).
+struct ProgramOutputs {
+  std::string trace;      // --trace: write_trace's columns over every step, a step column after t
+  std::string recording;  // --recording: every step's measured positions, its steps' ends in the header
+};
+// `twin plan --program FILE`: refuses a named output that exists, reads the
+// program, refuses missing or stale models of its axes, runs it in closed loop,
+// writes `files` and returns program_loop_json.
+nlohmann::json plan_program(const models::RobotDescription& robot, const std::string& file, const app::ClosedLoopSpec& spec,
+                            const ProgramOutputs& files = {});
+// A program's run as one trace (every axis the program moves, in every step's
+// rows; t runs on over the steps, "step" the program's step) and one recording
+// (# program_steps, # program_step_end_s: what `twin render` labels steps by).
+void write_program_outputs(const app::ProgramLoopResult& r, const sim::MotionProgram& program,
+                           const sim::ExperimentSpec& motion, const ProgramOutputs& files);
 // `twin record`'s summary: the first moving axis's peaks at the top, every moving
 // axis's under "axes"; and the lines a terminal shows of it.
 nlohmann::json record_summary_json(const std::string& file, const sim::RecordedExperiment& r);
