@@ -37,6 +37,7 @@ add_library(twin_campaigns
   src/model_store.cpp
   src/learning.cpp
   src/run_report.cpp
+  src/endpoints.cpp
   src/tune.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
 # The (alpha, gamma) sweep (tune.hpp) plots its front.

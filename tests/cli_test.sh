@@ -272,6 +272,25 @@ for seed in range(1, 6):
     assert s['reached'] and s['stops'] == 0 and len(s['steps']) == 10, (seed, s['reached'], s['stops'], len(s['steps']))
     assert s['program_time_ratio'] <= 1.05 and all(st['reached'] for st in s['steps']), (seed, s['program_time_ratio'])"
 refused "plan --program beside --joint" "--joint" plan --program "$program" --joint A1
+# A program's trace and recording cover every step and axis; render labels its steps.
+short="$(dirname "$0")/programs/three_steps.json"
+"$twin" plan --program "$short" --trace "$dir/prog_trace.csv" --recording "$dir/prog_run.csv" --json > "$dir/prog_out.json"
+check "plan --program --trace: a step column, every step, every axis, t running on" python3 -c "
+import csv
+rows = list(csv.reader(l for l in open('$dir/prog_trace.csv') if not l.startswith('#')))
+head, body = rows[0], rows[1:]
+assert head[:3] == ['t', 'step', 'q'] and all(a + '_q' in head for a in ['A2', 'A3', 'A5']), head
+assert sorted({int(r[1]) for r in body}) == [1, 2, 3], 'steps'
+t = [float(r[0]) for r in body]; assert all(b > a for a, b in zip(t, t[1:])), 'time goes back'
+assert all(len(r) == len(head) for r in body), 'ragged rows'"
+check "plan --program --recording: its steps and their ends in the header" bash -c "grep -q '^# program_steps: 3$' '$dir/prog_run.csv' &&
+  grep -Eq '^# program_step_end_s: [0-9.]+ [0-9.]+ [0-9.]+$' '$dir/prog_run.csv' && grep -q '^# joints: A1,A2,A3,A5$' '$dir/prog_run.csv'"
+"$twin" render --recording "$dir/prog_run.csv" --every 50 --width 160 --height 120 --out "$dir/prog_frames" --json > "$dir/prog_render.json"
+check "render: a program's frames labelled by step, every step" python3 -c "
+import json; f = json.load(open('$dir/prog_render.json'))['step_frames']; assert len(f) == 3 and min(f) > 0, f"
+cp "$dir/prog_trace.csv" "$dir/prog_trace_kept.csv"
+refused "plan --program --trace: an existing file is not overwritten" "prog_trace.csv" plan --program "$short" --trace "$dir/prog_trace.csv"
+check "plan --program --trace: the existing file unchanged" cmp -s "$dir/prog_trace.csv" "$dir/prog_trace_kept.csv"
 
 bad_program() {  # bad_program NAME WORD JSON
   printf '%s' "$3" > "$dir/bad_prog.json"

@@ -400,6 +400,58 @@ check "AXISCORR: A1 held at the clamp (0.02 deg), not at the asked 0.04" python3
 import json; q = json.load(open('$dir/clamp.json'))['final_position']; assert abs(q['A1'] - 0.02) < 1e-3, q"
 }
 
+section_program() {
+# A program over one RSI session, in lock-step: every step reached, its own time
+# to the cycle as twin plan --program gives it, and the summary names every
+# step and axis.
+program="$(dirname "$0")/programs/three_steps.json"
+"$twin" drive --config "$config" --listen "127.0.0.1:$port" --program "$program" --json > "$dir/drive_prog.json" &
+client=$!
+bound "$port"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$port" --program "$program" --lockstep --json > "$dir/serve_prog.json"
+wait "$client"
+"$twin" plan --program "$program" --json > "$dir/plan_prog.json"
+check "program: the robot served every step, ended by the client's Stop" python3 -c "
+import json; s = json.load(open('$dir/serve_prog.json'))
+assert s['ended_by'] == 'client stop' and s['stops'] == 0 and s['late_packets'] == 0 and s['program_steps'] == 3, s"
+check "program: every step reached, 0 stops, every step and axis named" python3 -c "
+import json; d = json.load(open('$dir/drive_prog.json'))
+assert d['reached'] and d['stops'] == 0 and d['ended_by'] == 'program done', d['ended_by']
+assert d['axes'] == ['A1', 'A2', 'A3', 'A5'], d['axes']
+assert [s['step'] for s in d['steps']] == [1, 2, 3] and all(s['reached'] and s['stops'] == 0 for s in d['steps'])
+assert [[a['axis'] for a in s['axes']] for s in d['steps']] == [['A1', 'A3'], ['A2', 'A5'], ['A1', 'A2', 'A3', 'A5']]
+assert all(a['error'] < 1e-3 for s in d['steps'] for a in s['axes'])"
+check "program: each step's time and the totals as twin plan --program's" python3 -c "
+import json; d = json.load(open('$dir/drive_prog.json')); p = json.load(open('$dir/plan_prog.json'))
+assert [s['time_to_target'] for s in d['steps']] == [s['time_to_target'] for s in p['steps']], (d['steps'], p['steps'])
+assert abs(d['program_time_ratio'] - p['program_time_ratio']) < 1e-9, (d['program_time_ratio'], p['program_time_ratio'])"
+
+# A robot that cannot follow step 2 (AXISCORR clamps A5's 60 deg at 40): the
+# program ends there, step 2 NOT reached, step 3 never run, and nothing reached.
+"$twin" drive --config "$config" --listen "127.0.0.1:$((port + 1))" --program "$program" --silence 1 --json \
+  > "$dir/drive_cut.json" &
+client=$!
+bound "$((port + 1))"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" --program "$program" --lockstep --corr-limit 40 \
+  --json > /dev/null
+wait "$client"
+check "program cut short: step 1 reached, step 2 not, step 3 not run" python3 -c "
+import json; d = json.load(open('$dir/drive_cut.json'))
+assert not d['reached'] and d['stops'] == 1, (d['reached'], d['stops'])
+assert [(s['run'], s['reached']) for s in d['steps']] == [(True, True), (True, False), (False, False)], d['steps']
+assert d['steps'][1]['stops'] == 1 and d['program_time_ratio'] == 0, d['steps'][1]"
+
+# What the program replaces is refused beside it, in one line.
+fails_in_one_line "serve --program beside --joint" "--joint" "$twin" serve --sensor "127.0.0.1:$((port + 2))" \
+  --program "$program" --joint A2
+printf '{"mass": 60, "x": 0, "y": 0, "z": 150, "a": 0, "b": 0, "c": 0, "jx": 1.2, "jy": 1.2, "jz": 0.8}' > "$dir/tool.json"
+fails_in_one_line "drive --program beside --tool" "--tool" "$twin" drive --listen "127.0.0.1:$((port + 2))" \
+  --program "$program" --tool "$dir/tool.json"
+printf '{"start": {"A1": 0}, "steps": []}' > "$dir/bad_prog.json"
+fails_in_one_line "drive --program: a bad program named with its field" "bad_prog.json: start" "$twin" drive \
+  --listen "127.0.0.1:$((port + 2))" --program "$dir/bad_prog.json"
+}
+
 case "$section" in
   wrong-ipoc | junk | oversized | third) section_bad_replies "$section" ;;
   *)

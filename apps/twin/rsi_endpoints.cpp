@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "twin/closed_loop/endpoints.hpp"
 #include "twin/closed_loop/fake_robot.hpp"
 #include "twin/closed_loop/rsi_check.hpp"
 
@@ -17,6 +18,7 @@ template <typename Options>
 struct EndpointCommand {
   Options run;
   MotionOptions motion;
+  std::string program;  // --program FILE
   bool json = false;
 };
 using ServeCommand = EndpointCommand<ServeOptions>;
@@ -45,6 +47,7 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--sensor", o->run.sensor, "the sensor's ADDR:PORT (where <Rob> goes)")->required();
   cmd->add_option("--bind", o->run.bind, "this robot's own ADDR:PORT")->capture_default_str();
   add_motion_options(cmd, &o->motion, kWithSeed | kWithLimiter | kWithTruth);
+  cmd->add_option("--program", o->run.program, "a motion program (JSON; README): start there with its tool, serve every step");
   cmd->add_flag("--lockstep", o->run.lockstep, "wait for each reply instead of the 4 ms wall clock (same results, faster)");
   cmd->add_flag("--relative", robot.relative, "corrections relative to the previous cycle (RSI_ON #RELATIVE)");
   cmd->add_option("--timeout", robot.timeout, "late packets in a row before the RSI timeout")->capture_default_str();
@@ -59,9 +62,10 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--log", o->run.log, "log every exchanged message to this file");
   cmd->add_option("--input", o->run.inputs, "TAG=VALUE: a user channel of SEND the robot reports (digital I/O, GPIO)");
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
-  cmd->callback([o] {
+  cmd->callback([cmd, o] {
     guarded("serve", [&] {
       finish_motion_options(&o->motion);
+      if (!o->run.program.empty()) refuse_beside_program(cmd, {});
       o->run.motion = o->motion.spec;
       const ServeSummary summary = run_serve(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;
@@ -77,6 +81,7 @@ void register_drive(CLI::App& app) {
   cmd->add_option("--config", run.config, "the cell's RSI Ethernet config XML (default: the shipped example, built in)");
   cmd->add_option("--listen", run.listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
   add_motion_options(cmd, &o->motion, kMotionOnly);
+  cmd->add_option("--program", o->program, "a motion program (JSON; README): its steps one after another, one RSI session");
   add_closed_loop_options(cmd, &run.spec, true);
   cmd->add_flag("--relative", run.client.relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
   cmd->add_option("--settle", run.settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
@@ -98,15 +103,12 @@ void register_drive(CLI::App& app) {
   cmd->add_option("--quit-after", run.quit_after, "stop answering after this many cycles, sending no Stop (a crash)");
   cmd->add_option("--log", run.log, "log every exchanged message to this file");
   cmd->add_flag("--json", o->json, "print one JSON summary line last");
-  cmd->callback([o] {
+  cmd->callback([cmd, o] {
     guarded("drive", [&] {
       finish_motion_options(&o->motion);
+      if (!o->program.empty()) refuse_beside_program(cmd, {});
       take_motion(o->motion, &o->run.spec);
-      const models::RobotDescription robot = models::load_default_robot();
-      validate(o->run.spec, robot);
-      o->run.plan_motion = [robot](const ClosedLoopSpec& spec) { return twin_motion(robot, spec); };
-      o->run.check();
-      closed_loop::require_models(o->run.spec);
+      closed_loop::drive_on_twin(&o->run, o->program);
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;
       else std::printf("%s\n", describe(summary).c_str());

@@ -11,6 +11,7 @@
 
 #include "twin/rsi/host.hpp"
 #include "twin/rsi/udp.hpp"
+#include "twin/sim/program.hpp"
 #include "twin/sim/truth.hpp"
 
 namespace twin::app {
@@ -236,7 +237,9 @@ nlohmann::json to_json(const ServeSummary& s) {
           {"ended_by", s.ended_by},
           {"final_position", kuka_pose(s.final_position)},
           {"sensor", s.sensor},
-          {"lockstep", s.lockstep}};
+          {"lockstep", s.lockstep},
+          {"program", s.program},
+          {"program_steps", s.program_steps}};
 }
 
 std::string describe(const ServeSummary& s) {
@@ -245,6 +248,7 @@ std::string describe(const ServeSummary& s) {
                 s.late_packets, s.ignored_datagrams, s.ended_by.c_str(), s.stop_reasons.empty() ? "" : ": ",
                 s.stop_reasons.empty() ? "" : s.stop_reasons[0].c_str());
   std::string text = line;
+  if (!s.program.empty()) text += "; program " + s.program + " (" + std::to_string(s.program_steps) + " steps)";
   if (!s.never_received.empty()) text += "\n  declared, never sent by the sensor: " + rsi::join(s.never_received);
   if (!s.unfilled_send.empty()) text += "\n  declared, sent as 0 (the twin has no data for them): " + rsi::join(s.unfilled_send);
   if (s.undeclared_values > 0) text += "\n  undeclared values ignored: " + std::to_string(s.undeclared_values);
@@ -292,6 +296,16 @@ ServeSummary run_serve(const ServeOptions& options) {
   rsi::UdpSocket socket(rsi::Endpoint::parse(o.bind, "--bind"));
   if (!(o.lockstep_wait_s > 0)) throw std::invalid_argument("lock-step wait: expected > 0 s");
   const models::RobotDescription robot = models::load_default_robot();
+  int program_steps = 0;
+  if (!o.program.empty()) {
+    // The program's first step that moves an axis: the start pose and the tool.
+    const sim::MotionProgram program = sim::read_program(o.program, robot);
+    program_steps = static_cast<int>(program.steps.size());
+    bool moves = false;
+    for (size_t k = 0; k < program.steps.size() && !moves; ++k)
+      moves = program_step_motion(program, k, program.start_kuka, &o.motion);
+    if (!moves) throw std::invalid_argument(o.program + ": steps: no step moves an axis: nothing to serve");
+  }
   JointVector start, target;
   sim::validate(robot, o.motion, &start, &target);
   const models::Payload payload = sim::declared_payload(o.motion);
@@ -347,6 +361,8 @@ ServeSummary run_serve(const ServeOptions& options) {
   s.final_position = controller.measured_position();
   s.sensor = sensor.str();
   s.lockstep = o.lockstep;
+  s.program = o.program;
+  s.program_steps = program_steps;
   return s;
 }
 

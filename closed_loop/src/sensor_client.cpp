@@ -25,9 +25,12 @@ JointVector reported_pose(const rsi::RobotMessage& rob, const JointVector& fallb
 
 namespace {
 
-std::array<bool, kAxes> moving_axes(const StreamingPlanner& plan) {
+// The axes any step moves: the robot must follow all of them throughout, a
+// step's still axes standing where the commands hold them.
+std::array<bool, kAxes> moving_axes(const std::vector<SensorClient::Step>& steps) {
   std::array<bool, kAxes> moving{};
-  for (int i = 0; i < kAxes; ++i) moving[i] = plan.start()[i] != plan.target()[i];
+  for (const SensorClient::Step& s : steps)
+    for (int i = 0; i < kAxes; ++i) moving[i] = moving[i] || s.plan->start()[i] != s.plan->target()[i];
   return moving;
 }
 
@@ -40,15 +43,21 @@ JointVector kuka_units(const JointVector& q) {
 }  // namespace
 
 SensorClient::SensorClient(const rsi::RsiConfig& config, StreamingPlanner* plan, const Options& options)
+    : SensorClient(config, std::vector<Step>{{plan, options.settle_cycles}}, options) {}
+
+SensorClient::SensorClient(const rsi::RsiConfig& config, std::vector<Step> steps, const Options& options)
     : layout_(config),
-      plan_(plan),
+      steps_(std::move(steps)),
+      ends_(steps_.size()),
+      plan_(steps_.at(0).plan),
+      base_(plan_->start()),
       options_(options),
-      following_(options.following, moving_axes(*plan), kuka_units(plan->start())),
-      last_command_kuka_(kuka_units(plan->start())) {
+      following_(options.following, moving_axes(steps_), kuka_units(plan_->start())),
+      last_command_kuka_(kuka_units(plan_->start())) {
   if (config.only_send)
     throw std::runtime_error(config.file + ": ONLYSEND is TRUE: the robot takes no answer, so there is nothing to "
                              "steer it with (twin serve still streams to a listener)");
-  const std::array<bool, kAxes> moving = moving_axes(*plan);
+  const std::array<bool, kAxes> moving = moving_axes(steps_);
   for (int i = 0; i < kAxes; ++i)
     if (moving[i] && !layout_.corrects_axis(i))
       throw std::runtime_error(config.file + ": RECEIVE has no axis correction for " + models::axis_name(i) +
@@ -79,14 +88,12 @@ std::vector<std::string> SensorClient::unfilled_receive() const {
 size_t SensorClient::answer(const rsi::RobotMessage& rob, char* out, size_t capacity) {
   // The robot's pose against what was commanded: axes the config does not
   // report are taken as following.
-  if (!stop_sent_) {
-    JointVector reported = last_command_kuka_;
-    if (rob.aipos.present) std::copy_n(rob.aipos.v.begin(), 6, reported.begin());
-    if (rob.eipos.present) reported[models::kE1] = rob.eipos.v[0];
-    if (!following_.follows(reported, &halt_.axis, &halt_.low, &halt_.high)) {
-      halt_.halted = true;
-      halt_.reported = reported[halt_.axis];
-    }
+  JointVector reported = last_command_kuka_;
+  if (rob.aipos.present) std::copy_n(rob.aipos.v.begin(), 6, reported.begin());
+  if (rob.eipos.present) reported[models::kE1] = rob.eipos.v[0];
+  if (!stop_sent_ && !following_.follows(reported, &halt_.axis, &halt_.low, &halt_.high)) {
+    halt_.halted = true;
+    halt_.reported = reported[halt_.axis];
   }
   rsi::SensorMessage sen;
   sen.ipoc = rob.ipoc;
@@ -99,20 +106,37 @@ size_t SensorClient::answer(const rsi::RobotMessage& rob, char* out, size_t capa
     // No new command for a robot that does not follow: the last one again, and Stop.
     for (int i = 0; i < kAxes; ++i) command[i] = models::from_kuka(i, last_command_kuka_[i]);
   }
-  const JointVector& start = plan_->start();
   for (int i = 0; i < kAxes; ++i) {
-    const double absolute = models::to_kuka(i, command[i]) - models::to_kuka(i, start[i]);
+    const double absolute = models::to_kuka(i, command[i]) - models::to_kuka(i, base_[i]);
     const double value = options_.relative ? wire_value(absolute - sent_[i]) : absolute;
     sent_[i] += value;
     if (i < 6) sen.ak.v[i] = value;
     else sen.ek.v[0] = value;
   }
-  // The robot runs no cycle on a Stop, so it goes out only after the settle.
-  if (halt_.halted || (result_ != planner::Result::kWorking && ++settled_ > options_.settle_cycles)) {
+  ++cycles_;
+  // The robot runs no cycle on a Stop, so it goes out only after the hold.
+  if (halt_.halted || (result_ != planner::Result::kWorking && ++settled_ > steps_[step_].hold_cycles && !end_step(reported))) {
     sen.stop = true;
     stop_sent_ = true;
   }
   return layout_.write_sensor(sen, out, capacity);
+}
+
+bool SensorClient::end_step(const JointVector& reported_kuka) {
+  StepEnd& end = ends_[step_];
+  end.ended = true;
+  end.cycle = cycles_;
+  end.reported_kuka = reported_kuka;
+  for (int i = 0; i < kAxes; ++i)
+    if (plan_->start()[i] != plan_->target()[i])
+      end.final_error = std::max(end.final_error, std::abs(reported_kuka[i] - models::to_kuka(i, plan_->target()[i])));
+  end.reached = plan_->finished_at() > 0 && end.final_error < kReachedError;
+  if (!end.reached || step_ + 1 == steps_.size()) return false;
+  // The next step: its plan starts at the target this one held.
+  plan_ = steps_[++step_].plan;
+  settled_ = 0;
+  result_ = planner::Result::kWorking;
+  return true;
 }
 
 }  // namespace twin::app
@@ -187,12 +211,14 @@ class DriveSession {
         log_(o->log) {
     // `twin plan` holds the target for the settle plus the controller's latency.
     o_.client.settle_cycles = o->settle_cycles + 8;
+    make_steps();
+    for (size_t k = 0; k < specs_.size(); ++k) plans_.push_back(build_plan(k));
     build_client();
     // Bound once ready to answer: nothing (a flood, a robot early) queues up
     // while the models load and the plan is built.
     socket_ = std::make_unique<rsi::UdpSocket>(listen_at_);
     if (listening) listening(socket_->local());
-    measured_ = plan_->start();
+    measured_ = plans_[0]->start();
     // Room for about an hour of cycles: the answer path does not allocate.
     compute_us_.reserve(1 << 20);
     arrival_us_.reserve(1 << 20);
@@ -233,10 +259,42 @@ class DriveSession {
   DriveSummary summary() const;
 
  private:
-  void build_client() {
-    plan_ = std::make_unique<StreamingPlanner>(robot_, o_.spec, o_.plan_motion(o_.spec));
-    client_ = std::make_unique<SensorClient>(config_, plan_.get(), o_.client);
+  // The motions the session runs: spec's one, or the program's steps that move an
+  // axis, each from the target of the one before, held the settle plus its wait
+  // (a wait-only step's wait goes to the step before it).
+  void make_steps() {
+    if (!o_.program) {
+      specs_ = {o_.spec};
+      holds_ = {o_.client.settle_cycles};
+      step_index_ = {0};
+      return;
+    }
+    const sim::MotionProgram& program = *o_.program;
+    models::JointVector from = program.start_kuka;
+    for (size_t k = 0; k < program.steps.size(); ++k) {
+      const int wait = static_cast<int>(std::lround(program.steps[k].wait_s / kRsiCycleS));
+      ClosedLoopSpec spec = o_.spec;
+      if (!program_step_motion(program, k, from, &spec.motion)) {
+        if (!holds_.empty()) holds_.back() += wait;
+        continue;
+      }
+      specs_.push_back(spec);
+      holds_.push_back(o_.client.settle_cycles + wait);
+      step_index_.push_back(static_cast<int>(k));
+      from = program.steps[k].target_kuka;
+    }
+    if (specs_.empty()) throw std::invalid_argument(program.file + ": steps: no step moves an axis: nothing to drive");
   }
+  std::unique_ptr<StreamingPlanner> build_plan(size_t k) {
+    return std::make_unique<StreamingPlanner>(robot_, specs_[k], o_.plan_motion(specs_[k]));
+  }
+  void build_client() {
+    std::vector<SensorClient::Step> steps;
+    for (size_t k = 0; k < plans_.size(); ++k) steps.push_back({plans_[k].get(), holds_[k]});
+    client_ = std::make_unique<SensorClient>(config_, std::move(steps), o_.client);
+  }
+  DriveStepSummary step_summary(size_t k) const;
+  void program_summary(DriveSummary* s) const;
   // The robot's <Rob> of this cycle, when `from` sent it: a parsed message, from
   // the robot's address and port, with an IPOC past the last one.
   bool robot_message(long got, const rsi::Endpoint& from, rsi::RobotMessage* rob) {
@@ -270,7 +328,9 @@ class DriveSession {
   const rsi::RsiConfig config_;
   const rsi::Endpoint listen_at_;
   rsi::MessageLog log_;
-  std::unique_ptr<StreamingPlanner> plan_;
+  std::vector<ClosedLoopSpec> specs_;  // per motion the session runs
+  std::vector<int> holds_, step_index_;  // its hold (cycles), its place in the program
+  std::vector<std::unique_ptr<StreamingPlanner>> plans_;
   std::unique_ptr<SensorClient> client_;
   std::unique_ptr<rsi::UdpSocket> socket_;
   char in_[rsi::kMaxDatagram + 1], out_[rsi::kMaxDatagram];
@@ -284,7 +344,7 @@ class DriveSession {
 bool DriveSession::lock_on(long got, const rsi::Endpoint& from, rsi::RobotMessage* rob, Clock::time_point* arrival) {
   std::optional<std::vector<double>> start_kuka;
   try {
-    start_kuka = adopted_start(o_.spec, plan_->start(), reported_pose(*rob, plan_->start()), o_.pose_tolerance);
+    start_kuka = adopted_start(specs_[0], plans_[0]->start(), reported_pose(*rob, plans_[0]->start()), o_.pose_tolerance);
   } catch (const std::runtime_error& e) {
     refused_pose_ = e.what();
     if (lock_.refuse(from, rob->ipoc) >= kRefusedInARow) throw;
@@ -293,8 +353,10 @@ bool DriveSession::lock_on(long got, const rsi::Endpoint& from, rsi::RobotMessag
   lock_.lock(from, rob->ipoc);
   log_robot(got);
   if (!start_kuka) return true;
-  o_.spec.motion.start_kuka = *start_kuka;
+  // Only the first motion starts elsewhere: the later ones start at targets.
+  specs_[0].motion.start_kuka = *start_kuka;
   client_.reset();
+  plans_[0] = build_plan(0);
   build_client();
   restart_note_ = "planned from the robot's pose at RSI start, not --start";
   std::fprintf(stderr, "drive: %s\n", restart_note_.c_str());
@@ -321,26 +383,29 @@ DriveSummary DriveSession::summary() const {
   }
   DriveSummary s;
   const bool halted = client_->halt().halted;
+  // The motion running when the session ended (a program's last step run).
+  const size_t at = client_->step();
+  const StreamingPlanner& plan = *plans_[at];
   s.ended_by = ended_by_;
   if (client_->stop_sent()) s.ended_by = halted ? "the robot stopped following" : "motion done";
-  for (int axis : o_.spec.motion.joints)
+  for (int axis : specs_[at].motion.joints)
     s.final_error = std::max(s.final_error, std::abs(models::to_kuka(axis, measured_[axis]) -
-                                                     models::to_kuka(axis, plan_->target()[axis])));
+                                                     models::to_kuka(axis, plan.target()[axis])));
   std::vector<double> jitter;
   for (double a : arrival_us_) jitter.push_back(std::abs(a - 4000));
   s.cycle_us = percentiles(compute_us_);
   s.jitter_us = percentiles(jitter);
-  s.reached = client_->stop_sent() && !halted && plan_->finished_at() > 0 && s.final_error < 1e-3;
+  s.reached = client_->stop_sent() && !halted && plan.finished_at() > 0 && s.final_error < kReachedError;
   // The client sees no controlled stop itself: a robot that goes silent before the
   // motion is done, or stops following it, has stopped (a Limiter violation or
   // an RSI timeout on its side).
   if (halted) s.stop_reasons.push_back(describe_halt(client_->halt()));
   if (!client_->stop_sent() && s.ended_by == "the robot went silent")
     s.stop_reasons.push_back("the robot stopped sending before the motion was done");
-  s.planner_result = planner::to_string(plan_->result());
-  s.time_ratio = plan_->finished_at() > 0 ? plan_->finished_at() * kRsiCycleS / plan_->ptp_time() : 0;
+  s.planner_result = planner::to_string(plan.result());
+  s.time_ratio = plan.finished_at() > 0 ? plan.finished_at() * kRsiCycleS / plan.ptp_time() : 0;
   s.final_position = measured_;
-  s.start = plan_->start();
+  s.start = plans_[0]->start();
   s.restart = restart_note_;
   s.robot = lock_.robot().str();
   s.cycles = cycles_;
@@ -349,7 +414,68 @@ DriveSummary DriveSession::summary() const {
   s.undeclared_values = client_->undeclared_values();
   s.never_received = client_->never_received();
   s.unfilled_receive = client_->unfilled_receive();
+  if (o_.program) program_summary(&s);
   return s;
+}
+
+DriveStepSummary DriveSession::step_summary(size_t k) const {
+  const StreamingPlanner& plan = *plans_[k];
+  const SensorClient::StepEnd& end = client_->step_ends()[k];
+  DriveStepSummary step;
+  step.step = step_index_[k] + 1;
+  step.axes = specs_[k].motion.joints;
+  step.target = plan.target();
+  step.run = k <= client_->step();
+  step.reached = end.reached;
+  step.ptp_time = plan.ptp_time();
+  step.planner_result = planner::to_string(plan.result());
+  if (plan.finished_at() > 0) {
+    step.time_to_target = plan.finished_at() * kRsiCycleS;
+    step.time_ratio = step.ptp_time > 0 ? step.time_to_target / step.ptp_time : 0;
+  }
+  // A step that ended: the robot's report at its end; the one running when the
+  // session ended: its last report; one never run: nothing.
+  if (end.ended)
+    for (int i = 0; i < kAxes; ++i) step.final_position[i] = models::from_kuka(i, end.reported_kuka[i]);
+  else if (step.run)
+    step.final_position = measured_;
+  if (step.run)
+    for (int axis : step.axes)
+      step.final_error = std::max(step.final_error, std::abs(models::to_kuka(axis, step.final_position[axis]) -
+                                                             models::to_kuka(axis, plan.target()[axis])));
+  return step;
+}
+
+// Every step's summary and the totals; the program is reached only when every
+// step is, by the robot's own reports.
+void DriveSession::program_summary(DriveSummary* s) const {
+  s->program = o_.program->file;
+  std::array<bool, kAxes> moving{};
+  for (const ClosedLoopSpec& spec : specs_)
+    for (int axis : spec.motion.joints) moving[axis] = true;
+  for (int i = 0; i < kAxes; ++i)
+    if (moving[i]) s->program_axes.push_back(i);
+  bool all = client_->stop_sent() && !client_->halt().halted;
+  for (size_t k = 0; k < plans_.size(); ++k) {
+    DriveStepSummary step = step_summary(k);
+    all = all && step.reached;
+    if (step.run && !step.reached) {
+      step.stop_reasons = s->stop_reasons;
+      char why[200];
+      std::snprintf(why, sizeof why, "step %d of %zu NOT reached (final error %.2e deg or mm, planner %s): the program "
+                    "ended there", step.step, o_.program->steps.size(), step.final_error, step.planner_result.c_str());
+      if (client_->stop_sent() && !client_->halt().halted) s->ended_by = why;
+    }
+    s->planned_s += step.time_to_target;
+    if (step.run) s->ptp_s += step.ptp_time;
+    s->steps.push_back(step);
+  }
+  s->reached = all;
+  if (all) s->ended_by = "program done";
+  // A program cut short has no time ratio: its planned time covers fewer steps.
+  s->time_ratio = s->ptp_s > 0 && all ? s->planned_s / s->ptp_s : 0;
+  s->controller_program_s = o_.program_yardstick_s;
+  s->program_time_ratio = s->controller_program_s > 0 && all ? s->planned_s / s->controller_program_s : 0;
 }
 
 }  // namespace
@@ -382,10 +508,53 @@ std::string describe(const DriveSummary& s) {
   if (!s.never_received.empty()) text += "\n  declared, never sent by the robot: " + rsi::join(s.never_received);
   if (!s.unfilled_receive.empty()) text += "\n  declared, sent as 0 (the client has no data for them): " + rsi::join(s.unfilled_receive);
   if (s.undeclared_values > 0) text += "\n  undeclared values ignored: " + std::to_string(s.undeclared_values);
+  for (const DriveStepSummary& step : s.steps) {
+    if (!step.run) std::snprintf(line, sizeof line, "\n  step %d (%s): not run", step.step, axes_list(step.axes).c_str());
+    else
+      std::snprintf(line, sizeof line, "\n  step %d (%s): %s, %zu stops, %.3f s = %.4fx the controller's PTP; final error %.1e%s%s",
+                    step.step, axes_list(step.axes).c_str(), step.reached ? "reached" : "NOT reached",
+                    step.stop_reasons.size(), step.time_to_target, step.time_ratio, step.final_error,
+                    step.stop_reasons.empty() ? "" : ": ", step.stop_reasons.empty() ? "" : step.stop_reasons[0].c_str());
+    text += line;
+  }
+  if (!s.program.empty()) {
+    std::snprintf(line, sizeof line,
+                  "\nprogram %s (%s): %s, %zu stops; %.3f s planned = %.4fx the controller's PTPs at 100 %%, %.4fx its own "
+                  "run of the program (%.3f s)",
+                  s.program.c_str(), axes_list(s.program_axes).c_str(), s.reached ? "reached" : "NOT reached",
+                  s.stop_reasons.size(), s.planned_s, s.time_ratio, s.program_time_ratio, s.controller_program_s);
+    text += line;
+  }
   return text;
 }
 
-nlohmann::json to_json(const DriveSummary& s) {
+namespace {
+
+nlohmann::json to_json(const DriveStepSummary& s) {
+  nlohmann::json axes = nlohmann::json::array();
+  for (int axis : s.axes)
+    axes.push_back({{"axis", models::axis_name(axis)},
+                    {"target", models::to_kuka(axis, s.target[axis])},
+                    {"final", models::to_kuka(axis, s.final_position[axis])},
+                    {"error", std::abs(models::to_kuka(axis, s.final_position[axis]) - models::to_kuka(axis, s.target[axis]))}});
+  return {{"step", s.step},
+          {"run", s.run},
+          {"reached", s.reached},
+          {"stops", s.stop_reasons.size()},
+          {"stop_reasons", s.stop_reasons},
+          {"planner_result", s.planner_result},
+          {"time_to_target", s.time_to_target},
+          {"ptp_time", s.ptp_time},
+          {"time_ratio", s.time_ratio},
+          {"final_error", s.final_error},
+          {"axes", axes}};
+}
+
+}  // namespace
+
+namespace {
+
+nlohmann::json base_json(const DriveSummary& s) {
   const rsi::RobotLock::Counts& ignored = s.ignored;
   return {{"reached", s.reached},
           {"stops", s.stop_reasons.size()},
@@ -416,6 +585,24 @@ nlohmann::json to_json(const DriveSummary& s) {
           {"cycle_jitter_us_p99", s.jitter_us.p99},
           {"cycle_jitter_us_max", s.jitter_us.max},
           {"ended_by", s.ended_by}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const DriveSummary& s) {
+  nlohmann::json j = base_json(s);
+  if (s.program.empty()) return j;
+  nlohmann::json axes = nlohmann::json::array(), steps = nlohmann::json::array();
+  for (int axis : s.program_axes) axes.push_back(models::axis_name(axis));
+  for (const DriveStepSummary& step : s.steps) steps.push_back(to_json(step));
+  j.update({{"program", s.program},
+            {"axes", axes},
+            {"steps", steps},
+            {"planned_s", s.planned_s},
+            {"ptp_s", s.ptp_s},
+            {"controller_program_s", s.controller_program_s},
+            {"program_time_ratio", s.program_time_ratio}});
+  return j;
 }
 
 }  // namespace twin::app

@@ -113,6 +113,10 @@ const char* to_string(FakeRobot::Ended ended);
 struct ServeOptions {
   std::string config, sensor, bind = "127.0.0.1:0", log;  // config empty: the built-in example
   sim::ExperimentSpec motion;       // its limiter is the truth the twin plays
+  // A program file (`twin serve --program`): the robot starts at the program's
+  // start pose with its tool (motion's own pose and tool then unused) and serves
+  // until the client's Stop after its last step.
+  std::string program;
   bool lockstep = false;            // wait for each reply instead of the 4 ms wall clock
   // In lock-step, the wait for one reply: a client silent this long counts as
   // late (the 4 ms deadline of the wall clock, stretched for a loaded machine).
@@ -138,6 +142,8 @@ struct ServeSummary {
   models::JointVector final_position{};  // SI
   std::string sensor;
   bool lockstep = false;
+  std::string program;    // ServeOptions::program
+  int program_steps = 0;  // its steps
 };
 nlohmann::json to_json(const ServeSummary& summary);
 std::string describe(const ServeSummary& summary);  // one line for a terminal

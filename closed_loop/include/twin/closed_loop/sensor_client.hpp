@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,10 @@
 #include "twin/rsi/udp.hpp"
 
 namespace twin::app {
+
+// deg or mm: a motion is reached when every axis it moves stands this near its
+// target at rest (the twin's final-error target).
+inline constexpr double kReachedError = 1e-3;
 
 // The axes a <Rob> reports (AIPos, EIPos), SI; axes it leaves out keep `fallback`'s.
 models::JointVector reported_pose(const rsi::RobotMessage& rob, const models::JointVector& fallback);
@@ -39,10 +44,32 @@ class SensorClient {
     double reported = 0;    // its reported position (deg or mm)
     double low = 0, high = 0;  // the range the recent commands swept, widened by the tolerance
   };
+  // One motion of a program: its plan (from where the step before it ended) and
+  // the cycles its target is held once planned, before the next step begins (or
+  // Stop goes out, after the last).
+  struct Step {
+    StreamingPlanner* plan = nullptr;
+    int hold_cycles = 0;
+  };
+  // How a step ended, by the robot's own report on its last cycle: reached when
+  // the plan finished, the robot followed and every axis the step moves stands
+  // within 1e-3 deg (mm) of its target. A step not reached sends Stop: the
+  // steps after it never run.
+  struct StepEnd {
+    bool ended = false, reached = false;
+    int cycle = 0;                         // the client's cycle count at its end
+    double final_error = 0;                // deg or mm, the largest over the step's axes
+    models::JointVector reported_kuka{};   // the robot's pose then
+  };
   // `plan` must outlive the client; its start is the pose at RSI start, the base
   // of absolute corrections. Throws std::runtime_error for a config it cannot
   // write or steer with: ONLYSEND, or no axis correction for a moving axis.
   SensorClient(const rsi::RsiConfig& config, StreamingPlanner* plan, const Options& options);
+  // A program's steps over one RSI session, one after another: each step's plan
+  // starts where the one before it ends, corrections stay relative to the first
+  // step's start (the pose at RSI start), and the robot must follow every axis
+  // any step moves. Throws as above for any step's axes.
+  SensorClient(const rsi::RsiConfig& config, std::vector<Step> steps, const Options& options);
 
   // Writes the answer to `rob` (its IPOC echoed) into `out`: the planner's next
   // command as a correction, and Stop once the motion is done and settled.
@@ -61,15 +88,26 @@ class SensorClient {
   bool stop_sent() const { return stop_sent_; }
   const Halt& halt() const { return halt_; }
   planner::Result last_result() const { return result_; }
+  // The step running (the last one run once Stop went out), and each step's end.
+  size_t step() const { return step_; }
+  const std::vector<StepEnd>& step_ends() const { return ends_; }
 
  private:
+  // Closes the running step on the robot's pose `reported_kuka`: true when the
+  // session goes on with the next step.
+  bool end_step(const models::JointVector& reported_kuka);
+
   rsi::Layout layout_;
+  std::vector<Step> steps_;
+  std::vector<StepEnd> ends_;
+  size_t step_ = 0;
   StreamingPlanner* plan_;
+  models::JointVector base_{};  // the first step's start: what absolute corrections are relative to
   Options options_;
   // Relative mode: what the robot has added up so far, KUKA units, as written
   // (six decimals), so that rounding never accumulates into drift.
   models::JointVector sent_{};
-  int settled_ = 0;
+  int settled_ = 0, cycles_ = 0;
   bool stop_sent_ = false;
   planner::Result result_ = planner::Result::kWorking;
   planner::FollowingMonitor following_;
@@ -101,9 +139,29 @@ struct DriveOptions {
   // pose at RSI start, if it stands elsewhere): twin_motion on the twin; on a real
   // cell, the start and target alone. Required.
   std::function<PlannedMotion(const ClosedLoopSpec& spec)> plan_motion;
+  // A program instead of spec's one motion (`twin drive --program`): its steps
+  // over one RSI session, each planned with spec's planner and bounds from where
+  // the step before it ended, its target held settle_cycles plus the step's wait.
+  std::optional<sim::MotionProgram> program;
+  // s, the controller's own run of the program, rests out (controller_program_time):
+  // the yardstick of the program's time ratio; 0 off the twin (no ratio).
+  double program_yardstick_s = 0;
   // Throws std::invalid_argument naming the first bad option of the client's own
   // (the motion's are plan_motion's to check).
   void check() const;
+};
+
+// One step of a program as the client saw it run.
+struct DriveStepSummary {
+  int step = 0;                          // its place in the program, from 1
+  bool run = false, reached = false;     // run: it began (the steps after one not reached never do)
+  std::vector<int> axes;                 // the axes it moves
+  double time_to_target = 0, ptp_time = 0, time_ratio = 0;  // s, s (the twin's PTP; 0 off the twin)
+  double final_error = 0;                // deg or mm, the robot's report at the step's end
+  models::JointVector final_position{};  // SI, the robot's report then
+  models::JointVector target{};          // SI
+  std::string planner_result;
+  std::vector<std::string> stop_reasons;
 };
 
 struct DriveSummary {
@@ -117,6 +175,13 @@ struct DriveSummary {
   int undeclared_values = 0;                               // SensorClient's count
   std::vector<std::string> never_received, unfilled_receive;  // declared, never filled
   Percentiles cycle_us, jitter_us;
+  // A program's (DriveOptions::program): its file, every step that moves an axis,
+  // the axes any step moves, and the totals: the steps' times to target, the
+  // twin's PTPs of them, and the controller's own run of the program.
+  std::string program;
+  std::vector<DriveStepSummary> steps;
+  std::vector<int> program_axes;
+  double planned_s = 0, ptp_s = 0, controller_program_s = 0, program_time_ratio = 0;
 };
 // The keys of `twin plan --json` plus the RSI statistics and the datagrams ignored.
 nlohmann::json to_json(const DriveSummary& summary);
