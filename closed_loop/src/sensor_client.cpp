@@ -550,10 +550,6 @@ nlohmann::json to_json(const DriveStepSummary& s) {
           {"axes", axes}};
 }
 
-}  // namespace
-
-namespace {
-
 nlohmann::json base_json(const DriveSummary& s) {
   const rsi::RobotLock::Counts& ignored = s.ignored;
   return {{"reached", s.reached},
