@@ -119,39 +119,85 @@ TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw
   EXPECT_TRUE(!r.stops.empty() || r.planner_result == "infeasible");
 }
 
-TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
-  // The RSI client's whole cycle: parse a <Rob>, step the planner, write the <Sen>.
-  const rsi::RsiConfig config = rsi::read_config_or_example("");
+// A robot that follows at once (it stands where the last correction put it),
+// answered by `client` until it sends Stop: the last answer, the cycles, and
+// what the client's cycles allocated.
+struct EchoRun {
+  rsi::SensorMessage last;
+  int cycles = 0;
+  long allocations = 0;
+};
+EchoRun echo_until_stop(SensorClient& client, const StreamingPlanner& plan, const rsi::RsiConfig& config) {
   const rsi::Layout robot_layout(config);
-  StreamingPlanner plan(robot(), motion({1}, "conf1", 76, 1));
-  SensorClient client(config, &plan, {});
   rsi::RobotMessage rob;
   rob.aipos.present = rob.eipos.present = true;
   char rob_text[rsi::kMaxDatagram], sen_text[rsi::kMaxDatagram];
-  long allocations = 0;
-  int cycles = 0;
-  rsi::SensorMessage last;
-  while (!client.stop_sent() && cycles < 5000) {
-    // A robot that follows at once: it stands where the last correction put it.
-    for (int i = 0; i < 6; ++i) rob.aipos.v[i] = models::to_kuka(i, plan.start()[i]) + last.ak.v[i];
-    rob.eipos.v[0] = models::to_kuka(models::kE1, plan.start()[models::kE1]) + last.ek.v[0];
-    rob.ipoc = 1000 + 4 * cycles;
+  EchoRun run;
+  while (!client.stop_sent() && run.cycles < 5000) {
+    for (int i = 0; i < 6; ++i) rob.aipos.v[i] = models::to_kuka(i, plan.start()[i]) + run.last.ak.v[i];
+    rob.eipos.v[0] = models::to_kuka(models::kE1, plan.start()[models::kE1]) + run.last.ek.v[0];
+    rob.ipoc = 1000 + 4 * run.cycles;
     const size_t n = robot_layout.write_robot(rob, rob_text, sizeof rob_text);
     twin::testing::CountAllocations counting;
     rsi::RobotMessage received;
-    ASSERT_EQ(client.read(std::string_view(rob_text, n), &received), rsi::ParseStatus::kOk);
+    EXPECT_EQ(client.read(std::string_view(rob_text, n), &received), rsi::ParseStatus::kOk);
     const size_t m = client.answer(received, sen_text, sizeof sen_text);
-    ASSERT_GT(m, 0u);
-    ASSERT_EQ(robot_layout.parse_sensor(std::string_view(sen_text, m), &last), rsi::ParseStatus::kOk);
-    allocations += counting.count();
-    EXPECT_EQ(last.ipoc, rob.ipoc);
-    ++cycles;
+    EXPECT_GT(m, 0u);
+    EXPECT_EQ(robot_layout.parse_sensor(std::string_view(sen_text, m), &run.last), rsi::ParseStatus::kOk);
+    run.allocations += counting.count();
+    EXPECT_EQ(run.last.ipoc, rob.ipoc);
+    ++run.cycles;
   }
+  return run;
+}
+
+TEST_F(ClosedLoop, TheSensorClientAnswersEveryCycleWithoutAllocating) {
+  // The RSI client's whole cycle: parse a <Rob>, step the planner, write the <Sen>.
+  const rsi::RsiConfig config = rsi::read_config_or_example("");
+  StreamingPlanner plan(robot(), motion({1}, "conf1", 76, 1));
+  SensorClient client(config, &plan, {});
+  const EchoRun run = echo_until_stop(client, plan, config);
   EXPECT_TRUE(client.stop_sent());
   EXPECT_FALSE(client.halt().halted);
-  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(run.allocations, 0);
   // The last correction is the motion, start to target, in deg.
-  EXPECT_NEAR(last.ak.v[1], models::to_kuka(1, plan.target()[1]) - models::to_kuka(1, plan.start()[1]), 1e-6);
+  EXPECT_NEAR(run.last.ak.v[1], models::to_kuka(1, plan.target()[1]) - models::to_kuka(1, plan.start()[1]), 1e-6);
+}
+
+// A sensor's target over RSI (SensorClient::Options::target_source): A1 is sent
+// after a target that ramps away, then jumps back past the start; the client
+// sends Stop only once the target is final and the robot has settled on it.
+TEST_F(ClosedLoop, ASensorsMovingTargetIsFollowedUntilItIsFinal) {
+  const rsi::RsiConfig config = rsi::read_config_or_example("");
+  ClosedLoopSpec spec = motion({0}, "transp", 76, 1);
+  spec.planner = PlannerKind::kFollow;
+  PlannedMotion m = twin_motion(robot(), spec);
+  m.both_ways = true;
+  const double start_deg = models::to_kuka(0, m.start[0]);
+  StreamingPlanner plan(robot(), spec, m);
+  SensorClient::Options options;
+  int calls = 0;
+  double latest = -1;
+  options.target_source = [&](double t, models::JointVector* target) {
+    ++calls;
+    EXPECT_GT(t, latest);
+    latest = t;
+    const double deg = t < 1.0 ? start_deg + 60 * t : start_deg + 20;  // 60 deg/s for 1 s, then back to +20
+    (*target)[0] = models::from_kuka(0, deg);
+    return t >= 1.0;
+  };
+  SensorClient client(config, &plan, options);
+  const EchoRun run = echo_until_stop(client, plan, config);
+  EXPECT_TRUE(client.stop_sent());
+  EXPECT_FALSE(client.halt().halted);
+  EXPECT_EQ(run.allocations, 0);
+  EXPECT_EQ(calls, run.cycles);
+  EXPECT_GT(latest, 1.0);
+  ASSERT_EQ(client.step_ends().size(), 1u);
+  EXPECT_TRUE(client.step_ends()[0].reached);
+  EXPECT_NEAR(run.last.ak.v[0], 20, 1e-6);  // the final target, relative to the start
+  std::printf("[ measured ] moving target over RSI: Stop after %d cycles (%.3f s), the target final at 1 s\n", run.cycles,
+              run.cycles * kRsiCycleS);
 }
 
 TEST_F(ClosedLoop, TheFakeRobotReportsTheDrivesTorquesAsMuJoCoAppliesThem) {

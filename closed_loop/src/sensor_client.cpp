@@ -57,6 +57,8 @@ SensorClient::SensorClient(const rsi::RsiConfig& config, std::vector<Step> steps
   if (config.only_send)
     throw std::runtime_error(config.file + ": ONLYSEND is TRUE: the robot takes no answer, so there is nothing to "
                              "steer it with (twin serve still streams to a listener)");
+  if (options_.target_source && steps_.size() > 1)
+    throw std::invalid_argument("a moving target (target_source) drives one motion, not a program's steps");
   const std::array<bool, kAxes> moving = moving_axes(steps_);
   for (int i = 0; i < kAxes; ++i)
     if (moving[i] && !layout_.corrects_axis(i))
@@ -98,6 +100,12 @@ size_t SensorClient::answer(const rsi::RobotMessage& rob, char* out, size_t capa
   rsi::SensorMessage sen;
   sen.ipoc = rob.ipoc;
   JointVector command;
+  bool target_final = true;
+  if (options_.target_source && !halt_.halted) {
+    JointVector target = plan_->current_target();
+    target_final = options_.target_source(cycles_ * kRsiCycleS, &target);
+    plan_->set_target(target);
+  }
   if (!halt_.halted) {
     result_ = plan_->step(&command);
     last_command_kuka_ = kuka_units(command);
@@ -114,8 +122,11 @@ size_t SensorClient::answer(const rsi::RobotMessage& rob, char* out, size_t capa
     else sen.ek.v[0] = value;
   }
   ++cycles_;
-  // The robot runs no cycle on a Stop, so it goes out only after the hold.
-  if (halt_.halted || (result_ != planner::Result::kWorking && ++settled_ > steps_[step_].hold_cycles && !end_step(reported))) {
+  // The robot runs no cycle on a Stop, so it goes out only after the hold, on a
+  // final target (a failed plan ends at once).
+  const bool done = result_ != planner::Result::kWorking && (target_final || result_ != planner::Result::kFinished);
+  if (!done) settled_ = 0;
+  if (halt_.halted || (done && ++settled_ > steps_[step_].hold_cycles && !end_step(reported))) {
     sen.stop = true;
     stop_sent_ = true;
   }
@@ -129,7 +140,8 @@ bool SensorClient::end_step(const JointVector& reported_kuka) {
   end.reported_kuka = reported_kuka;
   for (int i = 0; i < kAxes; ++i)
     if (plan_->start()[i] != plan_->target()[i])
-      end.final_error = std::max(end.final_error, std::abs(reported_kuka[i] - models::to_kuka(i, plan_->target()[i])));
+      end.final_error =
+          std::max(end.final_error, std::abs(reported_kuka[i] - models::to_kuka(i, plan_->current_target()[i])));
   end.reached = plan_->finished_at() > 0 && end.final_error < kReachedError;
   if (!end.reached || step_ + 1 == steps_.size()) return false;
   // The next step: its plan starts at the target this one held.

@@ -311,6 +311,7 @@ StreamingPlanner::~StreamingPlanner() = default;
 
 void StreamingPlanner::set_target(const JointVector& target) { parts_->in.target = target; }
 const planner::State& StreamingPlanner::state() const { return parts_->in.current; }
+const JointVector& StreamingPlanner::current_target() const { return parts_->in.target; }
 
 planner::Result StreamingPlanner::step(JointVector* command) {
   Parts& p = *parts_;

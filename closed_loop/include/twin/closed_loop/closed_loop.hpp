@@ -169,6 +169,8 @@ class StreamingPlanner {
   // The target of the next step (SI), for a planner that follows a moving one
   // (follow); the others plan to motion.target and ignore it. Allocation-free.
   void set_target(const models::JointVector& target);
+  // The target it plans to now (SI): set_target's last, else the motion's.
+  const models::JointVector& current_target() const;
   // The planner's own state (SI) after its last step: position, v, a, j.
   const planner::State& state() const;
   planner::Result result() const { return result_; }

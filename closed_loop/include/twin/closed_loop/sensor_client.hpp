@@ -27,6 +27,14 @@ inline constexpr double kReachedError = 1e-3;
 // The axes a <Rob> reports (AIPos, EIPos), SI; axes it leaves out keep `fallback`'s.
 models::JointVector reported_pose(const rsi::RobotMessage& rob, const models::JointVector& fallback);
 
+// A target that moves, given by the sensor each cycle (RSI exists for this):
+// called before every planner step with the s since RSI start, it writes the
+// target (SI, absolute) of the axes the motion moves into *target (which holds
+// the last one) and returns whether that target is final (it will not move
+// again: the motion may end once there). It runs on the 4 ms path: it must not
+// allocate, block or throw. The plan must follow (PlannerKind::kFollow).
+using TargetSource = std::function<bool(double t, models::JointVector* target)>;
+
 class SensorClient {
  public:
   struct Options {
@@ -36,6 +44,8 @@ class SensorClient {
     int settle_cycles = 58;
     // Whether the robot's reported pose follows the commands (see FollowingMonitor).
     planner::FollowingMonitor::Options following;
+    // A moving target (one motion only); empty: the plan's own target.
+    TargetSource target_source;
   };
   // Why the robot's own report says the motion is not going as commanded.
   struct Halt {
