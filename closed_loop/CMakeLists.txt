@@ -38,6 +38,7 @@ add_library(twin_campaigns
   src/learning.cpp
   src/run_report.cpp
   src/target_loop.cpp
+  src/cell_import.cpp
   src/endpoints.cpp
   src/tune.cpp)
 target_include_directories(twin_campaigns PUBLIC include)

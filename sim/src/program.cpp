@@ -177,4 +177,75 @@ ProgramRun run_program(const models::RobotDescription& robot, const MotionProgra
   return out;
 }
 
+namespace {
+
+constexpr double kArrival = 0.05;  // deg or mm
+
+// The first sample from `from` on where every axis stands within kArrival of `target`.
+size_t arrival(const limiter::Recording& r, size_t from, const models::JointVector& target) {
+  for (size_t k = from; k < r.position_kuka.size(); ++k) {
+    bool there = true;
+    for (int i = 0; i < models::kAxes && there; ++i) there = std::abs(r.position_kuka[k][i] - target[i]) <= kArrival;
+    if (there) return k;
+  }
+  return r.position_kuka.size();
+}
+
+// The one axis step `k` moves from `from`, or -1.
+int single_axis(const ProgramStep& step, const models::JointVector& from) {
+  int axis = -1;
+  for (int i = 0; i < models::kAxes; ++i)
+    if (std::abs(step.target_kuka[i] - from[i]) > 1e-9) {
+      if (axis >= 0) return -1;
+      axis = i;
+    }
+  return axis;
+}
+
+}  // namespace
+
+std::vector<limiter::Recording> split_training_program(const limiter::Recording& whole, const MotionProgram& program) {
+  const std::string& file = program.file;
+  auto fail = [&](size_t step, const std::string& what) {
+    throw std::invalid_argument(file + ": steps[" + std::to_string(step) + "]: " + what);
+  };
+  if (program.steps.size() % 2 != 0)
+    throw std::invalid_argument(file + ": " + std::to_string(program.steps.size()) +
+                                " steps: a training program is pairs of steps, one axis out and back");
+  std::vector<limiter::Recording> parts;
+  models::JointVector pose = program.start_kuka;
+  size_t begin = arrival(whole, 0, pose);
+  if (begin == whole.position_kuka.size()) throw std::invalid_argument(file + ": the recording never stands at the program's start");
+  for (size_t k = 0; k < program.steps.size(); k += 2) {
+    const ProgramStep &out = program.steps[k], &back = program.steps[k + 1];
+    const int axis = single_axis(out, pose);
+    if (axis < 0) fail(k, "moves no axis or more than one: a training pair moves one axis out");
+    if (back.target_kuka != pose) fail(k + 1, "does not return to where steps[" + std::to_string(k) + "] began");
+    if (back.speed_percent != out.speed_percent) fail(k + 1, "runs at another speed than steps[" + std::to_string(k) + "]");
+    const size_t there = arrival(whole, begin, out.target_kuka);
+    if (there == whole.position_kuka.size()) fail(k, "the recording never reaches its target");
+    const size_t home = arrival(whole, there, pose);
+    if (home == whole.position_kuka.size()) fail(k + 1, "the recording never comes back");
+    // The rest after it, up to the next departure (or the recording's end).
+    size_t end = home;
+    while (end + 1 < whole.position_kuka.size() && arrival(whole, end + 1, pose) == end + 1) ++end;
+    limiter::Recording r;
+    r.meta = whole.meta;
+    r.meta.joints = models::axis_name(axis);
+    r.meta.start_kuka = pose;
+    r.meta.target_kuka = out.target_kuka;
+    r.meta.speed_percent = out.speed_percent;
+    r.meta.program_steps = 0;
+    r.meta.program_step_end_s.clear();
+    for (size_t i = begin; i <= end; ++i) {
+      r.time_s.push_back(whole.time_s[i] - whole.time_s[begin]);
+      r.position_kuka.push_back(whole.position_kuka[i]);
+      if (!whole.torque_nm.empty()) r.torque_nm.push_back(whole.torque_nm[i]);
+    }
+    parts.push_back(std::move(r));
+    begin = home;
+  }
+  return parts;
+}
+
 }  // namespace twin::sim

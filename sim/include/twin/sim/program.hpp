@@ -60,4 +60,19 @@ struct ProgramRun {
 ProgramRun run_program(const models::RobotDescription& robot, const MotionProgram& program, const TruthSpec& truth,
                        std::uint64_t seed, double encoder_noise = 1e-5);
 
+// A training program recorded whole, cut into the recordings the learner takes.
+// The learner learns from single-axis PTP motions start -> target -> start, so a
+// cell that cannot record motion by motion runs them as one program: pairs of
+// steps, each pair moving one axis out to a target and back (the other axes
+// standing), and records it whole (RSI traffic through `twin import`, or `twin
+// record --program`). Each pair becomes one recording: from where the robot
+// arrived at the pair's start (the program's start for the first) to where it
+// arrived back, and the rest after it up to the next departure. Its axis, start,
+// target and speed level are the pair's; the rest of the metadata is `whole`'s,
+// its program marks cleared. Arrival is every axis within 0.05 deg (mm) of the
+// step's target (the real cell's positioning; the twin's is 1e-3 or better).
+// Throws std::invalid_argument naming the program's step that is no such pair, or
+// that the recording never reaches.
+std::vector<limiter::Recording> split_training_program(const limiter::Recording& whole, const MotionProgram& program);
+
 }  // namespace twin::sim
