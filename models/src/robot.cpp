@@ -14,6 +14,7 @@
 
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
+#include <Eigen/Eigenvalues>
 
 #include "twin/models/robot.hpp"
 #include "models_location.hpp"
@@ -78,6 +79,43 @@ class CaptureHandler : public console_bridge::OutputHandler {
 std::mutex& console_mutex() {
   static std::mutex m;
   return m;
+}
+
+// The shipped URDF's heaviest link is 363 kg, its largest moment 53 kg m^2: a
+// link beyond these bounds is a typo or a unit slip (g for kg), which would
+// otherwise compile into a model whose dynamics are garbage rather than fail.
+constexpr double kMaxLinkMass = 1e4;      // kg
+constexpr double kMaxLinkInertia = 1e4;   // kg m^2
+constexpr double kMaxComOffset = 10;      // m from the link frame
+
+template <typename Fail>
+void check_inertial(const urdf::Inertial& in, const std::string& link, const Fail& fail) {
+  if (!(in.mass > 0 && in.mass <= kMaxLinkMass))
+    throw fail(link + ": inertial mass must be in (0, " + fmt(kMaxLinkMass) + "] kg, got " + fmt(in.mass) +
+               (in.mass == 0 ? " (urdfdom reads a value that is not a number, such as nan, as 0)" : ""));
+  const urdf::Vector3& c = in.origin.position;
+  if (!(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z) <= kMaxComOffset))
+    throw fail(link + ": inertial origin xyz must be within " + fmt(kMaxComOffset) + " m of the link frame, got " +
+               fmt(c.x) + " " + fmt(c.y) + " " + fmt(c.z));
+  const struct { const char* name; double value; } diagonal[] = {{"ixx", in.ixx}, {"iyy", in.iyy}, {"izz", in.izz}};
+  for (const auto& d : diagonal)
+    if (!(d.value > 0 && d.value <= kMaxLinkInertia))
+      throw fail(link + ": inertia " + d.name + " must be in (0, " + fmt(kMaxLinkInertia) + "] kg m^2, got " +
+                 fmt(d.value));
+  const struct { const char* name; double value; } off[] = {{"ixy", in.ixy}, {"ixz", in.ixz}, {"iyz", in.iyz}};
+  for (const auto& d : off)
+    if (!(std::abs(d.value) <= kMaxLinkInertia))
+      throw fail(link + ": inertia " + d.name + " must be within +-" + fmt(kMaxLinkInertia) + " kg m^2, got " +
+                 fmt(d.value));
+  // A rigid body's principal moments obey the triangle inequality; MuJoCo's
+  // compiler would refuse it later, far from the file.
+  Eigen::Matrix3d inertia;
+  inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  const Eigen::Vector3d p = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia).eigenvalues();
+  const double slack = 1e-9 * p.maxCoeff();
+  if (!(p.minCoeff() > 0) || p[0] + p[1] < p[2] - slack)
+    throw fail(link + ": inertia is not a rigid body's (principal moments " + fmt(p[0]) + " " + fmt(p[1]) + " " +
+               fmt(p[2]) + " must be positive and each at most the sum of the other two)");
 }
 
 }  // namespace
@@ -177,10 +215,7 @@ RobotDescription load_robot(const std::string& urdf_path) {
   robot.assets_dir = (dir / "assets").lexically_normal().string();
   for (const auto& l : links) {
     if (l->inertial) {
-      const urdf::Inertial& in = *l->inertial;
-      if (!(in.mass > 0)) throw fail("link " + l->name + ": mass must be > 0, got " + fmt(in.mass));
-      if (!(in.ixx > 0 && in.iyy > 0 && in.izz > 0))
-        throw fail("link " + l->name + ": inertia diagonal must be positive");
+      check_inertial(*l->inertial, "link " + l->name, fail);
     } else if (l->parent_joint && l->parent_joint->type != urdf::Joint::FIXED) {
       throw fail("link " + l->name + " moves but has no <inertial>");
     }

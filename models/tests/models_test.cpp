@@ -298,6 +298,18 @@ TEST(Urdf, LoadRobotRejectsBadFiles) {
                   "link flange missing");
   expect_rejected("missing_mesh", replace_once(good, "assets/link_4.stl", "assets/nothing.stl"),
                   "mesh assets/nothing.stl not found");
+  // Values a parser takes but no arm has: a unit slip, an overflow, a NaN.
+  expect_rejected("huge_mass", replace_once(good, "<mass value=\"232\"/>", "<mass value=\"1e308\"/>"),
+                  "link link_2: inertial mass must be in (0, 10000] kg, got 1e+308");
+  expect_rejected("nan_mass", replace_once(good, "<mass value=\"232\"/>", "<mass value=\"nan\"/>"), "mass");
+  expect_rejected("huge_inertia", replace_once(good, "ixx=\"6.836\"", "ixx=\"1e308\""),
+                  "link link_2: inertia ixx must be in (0, 10000] kg m^2");
+  expect_rejected("not_a_rigid_body", replace_once(good, "ixx=\"6.836\"", "ixx=\"0.5\""),
+                  "link link_2: inertia is not a rigid body's");
+  expect_rejected("far_com", replace_once(good, "<origin xyz=\"0.575 0 0\"", "<origin xyz=\"575 0 0\""),
+                  "link link_2: inertial origin xyz must be within 10 m");
+  expect_rejected("infinite_limit", replace_once(good, "upper=\"2.705260341\"", "upper=\"inf\""),
+                  "upper value (inf) is not a valid float");
 
   const std::string missing = temp_dir("missing") + "/no_such_file.urdf";
   try {
