@@ -10,7 +10,7 @@ twin_add_test(ptp_vs_safe_brake_test ptp_vs_safe_brake_test.cpp)
 target_link_libraries(ptp_vs_safe_brake_test PRIVATE twin_sim twin_planner)
 
 twin_add_test(learned_limiter_test learned_limiter_test.cpp)
-target_link_libraries(learned_limiter_test PRIVATE twin_closed_loop twin_sim twin_limiter)
+target_link_libraries(learned_limiter_test PRIVATE twin_campaigns twin_closed_loop twin_sim twin_limiter)
 
 twin_add_test(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
@@ -25,7 +25,10 @@ add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TA
 add_test(NAME cells_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_test.sh $<TARGET_FILE:twin>)
 add_test(NAME mismatched_truth_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mismatched_truth_test.sh $<TARGET_FILE:twin>)
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
-set_tests_properties(cli_test cells_test mismatched_truth_test PROPERTIES FIXTURES_REQUIRED models)
+# --robot URDF: the learner's model is the user's (the shipped URDF and meshes to derive one from).
+add_test(NAME robot_model_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_model_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/models)
+set_tests_properties(cli_test cells_test mismatched_truth_test robot_model_test PROPERTIES FIXTURES_REQUIRED models)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.
 add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>
   ${PROJECT_SOURCE_DIR}/cluster/tune-parallel.sh)

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "twin/closed_loop/closed_loop.hpp"
+#include "twin/closed_loop/model_store.hpp"
 #include "mujoco_test_env.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
@@ -304,6 +305,98 @@ TEST_F(LearnedLimiter, OnTheNominalCellNoInertiaOffsetIsLearned) {
     const limiter::EnvelopeModel model = limiter::EnvelopeModel::load(limiter::envelope_path(models_dir(), axis));
     std::printf("[ measured ] nominal cell, %s inertia offset %.4f\n", models::axis_name(axis), model.inertia_offset());
     EXPECT_LT(std::abs(model.inertia_offset()), 0.12) << models::axis_name(axis);
+  }
+}
+
+// The user's URDF as the learner's model: the shipped one with link_2 (the arm
+// A1 swings) 1.7 times as heavy, written by the test with the meshes beside it.
+std::string write_heavier_arm_urdf(const fs::path& dir) {
+  fs::create_directories(dir);
+  fs::copy(fs::path(models::models_dir()) / "assets", dir / "assets", fs::copy_options::recursive | fs::copy_options::skip_existing);
+  std::string text = models::read_text_file(models::default_urdf_path());
+  const std::string from = "<mass value=\"232\"/>";
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos);
+  text.replace(at, from.size(), "<mass value=\"400\"/>");
+  const std::string path = (dir / "heavy_arm.urdf").string();
+  limiter::write_file_atomically(path, text);
+  return path;
+}
+
+// --robot URDF: the dataset's dynamics, the envelope's fits and the planner's
+// Limiter take the user's model; the truth keeps its own; models of one are never
+// planned with the other.
+TEST_F(LearnedLimiter, TheLearnersRobotModelIsTheUsersAndNeverMixedWithAnother) {
+  const std::string urdf = write_heavier_arm_urdf(*dir_ / "user_robot");
+  const auto user = std::make_shared<const models::RobotDescription>(models::load_learner_robot(urdf));
+  limiter::DatasetOptions options;
+  options.robot = user;
+  const limiter::Dataset ours = limiter::build_dataset(data(), kA1);
+  const limiter::Dataset theirs = limiter::build_dataset(data(), kA1, options);
+  EXPECT_EQ(ours.hash, theirs.hash) << "the same recordings";
+  EXPECT_EQ(theirs.robot.file, "heavy_arm.urdf");
+  EXPECT_NE(ours.robot, theirs.robot);
+  ASSERT_EQ(ours.motions.size(), theirs.motions.size());
+  EXPECT_GT(theirs.motions[0].context.inertia, 1.05 * ours.motions[0].context.inertia) << "A1 swings a heavier arm";
+
+  // The envelope differs: its torques are fitted through the other inertias, and
+  // the inertia offset it identifies from the same recordings is another.
+  const limiter::EnvelopeModel model = limiter::EnvelopeModel::train(theirs);
+  const limiter::EnvelopeModel nominal = limiter::EnvelopeModel::load(limiter::envelope_path(models_dir(), kA1));
+  std::printf("[ measured ] A1 inertia offset: %.3f with the heavier arm's URDF, %.3f with ours\n",
+              model.inertia_offset(), nominal.inertia_offset());
+  EXPECT_GT(std::abs(model.inertia_offset() - nominal.inertia_offset()), 0.5);
+  double largest_change = 0;
+  for (const limiter::DatasetMotion& m : theirs.motions) {
+    if (!m.test) continue;
+    limiter::Envelope a, b;
+    ASSERT_EQ(model.predict(m.context, &a), limiter::Status::kOk);
+    const limiter::DatasetMotion& same = ours.motions[&m - theirs.motions.data()];
+    ASSERT_EQ(nominal.predict(same.context, &b), limiter::Status::kOk);
+    for (int t = 0; t < limiter::kEnvelopeTargets; ++t)
+      largest_change = std::max(largest_change, std::abs(a.peak[t] / b.peak[t] - 1));
+  }
+  std::printf("[ measured ] A1 test split: the envelopes' peaks differ by up to %.2f %%\n", 100 * largest_change);
+  EXPECT_GT(largest_change, 1e-4);
+
+  // Saved, it remembers its model; the store calls it stale for ours, naming both.
+  const std::string folder = (*dir_ / "user_models").string();
+  fs::create_directories(fs::path(limiter::envelope_path(folder, kA1)).parent_path());
+  model.save(limiter::envelope_path(folder, kA1));
+  EXPECT_EQ(limiter::EnvelopeModel::load(limiter::envelope_path(folder, kA1)).robot(), theirs.robot);
+  const closed_loop::ModelState state = closed_loop::envelope_state(folder, ours, {});
+  EXPECT_EQ(state.staleness, closed_loop::Staleness::kRobot);
+  EXPECT_NE(state.describe().find("heavy_arm.urdf"), std::string::npos) << state.describe();
+  EXPECT_NE(state.describe().find("kr210_r2700_extra.urdf"), std::string::npos) << state.describe();
+  EXPECT_TRUE(closed_loop::envelope_state(folder, theirs, {}).fresh());
+
+  // A Limiter (the planner's) on another model refuses, naming both.
+  const models::Payload p = models::barbell_payload(76);
+  try {
+    limiter::LearnedLimiter mixed(robot(), p, limiter::load_envelope_set(folder));
+    ADD_FAILURE() << "a Limiter mixed the user's envelope with our model";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("heavy_arm.urdf"), std::string::npos) << what;
+    EXPECT_NE(what.find("kr210_r2700_extra.urdf"), std::string::npos) << what;
+  }
+  app::ClosedLoopSpec spec;
+  spec.motion.joints = {kA1};
+  spec.motion.pose = "transp";
+  spec.motion.payload_kg = 76;
+  spec.model_dir = models_dir();
+  spec.robot_urdf = urdf;
+  EXPECT_THROW(app::run_closed_loop(robot(), spec), std::invalid_argument) << "our models, the user's URDF";
+
+  // Planned with the model it was trained with, against the truth (ours): held-out motions reached.
+  spec.model_dir = folder;
+  for (const std::string& pose : sim::pose_names()) {
+    spec.motion.pose = pose;
+    const app::ClosedLoopResult r = app::run_closed_loop(robot(), spec);
+    std::printf("[ measured ] A1 %s 76 kg planned with the heavier arm's envelope: reached %d, stops %zu, ratio %.4f\n",
+                pose.c_str(), r.reached, r.stops.size(), r.time_ratio);
+    EXPECT_TRUE(r.reached) << pose << ": " << r.planner_result;
+    EXPECT_TRUE(r.stops.empty()) << pose << ": " << (r.stops.empty() ? "" : r.stops[0].describe());
   }
 }
 

@@ -76,6 +76,7 @@ struct MotionOptions {
   // both name spec.truth; finish_motion_options takes the one given.
   std::optional<sim::TruthSpec> truth, limiter;
   bool payload_given = false;  // --payload was on the command line (refused beside --tool)
+  std::string robot_urdf;      // --robot: a learned --limiter's model (set_replay_robot)
   sim::ExperimentSpec spec;
 };
 // Which of the motion's options a command takes besides the motion itself

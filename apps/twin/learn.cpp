@@ -29,6 +29,7 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--seed", o->training.seed, "training seed (row and column sampling)")->capture_default_str();
   cmd->add_option("--threads", o->training.threads, "training threads (0 = all cores)")->capture_default_str();
   cmd->add_flag("--no-payload-transform", o->no_transform, "predict v, a, j instead of v * n_pw (eq. 3-2)");
+  cmd->add_option("--robot,--robot-urdf", o->robot_urdf, closed_loop::kRobotUrdfHelp);
 }
 
 namespace {

@@ -35,6 +35,7 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
     add_mode_option(cmd, "--limiter", &o->limiter, [](const std::string& t) { return sim::parse_truth(t, "--limiter"); },
                     "the controller's Limiter: reference (physics) or learned:DIR (a model folder of twin train)")
         ->default_str("reference");
+  if (with & kWithLimiter) cmd->add_option("--robot,--robot-urdf", o->robot_urdf, closed_loop::kReplayRobotHelp);
   if (with & kWithTruth)
     add_mode_option(cmd, "--truth", &o->truth, [](const std::string& t) { return sim::parse_truth(t); },
                     "the cell the twin plays: reference, cell:FILE (twin cell) or learned:DIR; as --limiter");
@@ -49,6 +50,7 @@ void finish_motion_options(MotionOptions* o) {
     throw std::invalid_argument("--truth and --limiter both name the controller's Limiter: give one");
   if (o->truth) o->spec.truth = *o->truth;
   if (o->limiter) o->spec.truth = *o->limiter;
+  sim::set_replay_robot(&o->spec.truth, o->robot_urdf, "--robot");
 }
 
 void register_record(CLI::App& app) {

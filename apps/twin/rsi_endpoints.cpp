@@ -77,11 +77,11 @@ void register_drive(CLI::App& app) {
   cmd->add_option("--config", run.config, "the cell's RSI Ethernet config XML (default: the shipped example, built in)");
   cmd->add_option("--listen", run.listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
   add_motion_options(cmd, &o->motion, kMotionOnly);
+  cmd->add_option("--robot", run.robot,
+                  "the robot's ADDR or ADDR:PORT; only it is answered (default: the first sender in the motion's pose)");
   add_closed_loop_options(cmd, &run.spec, true);
   cmd->add_flag("--relative", run.client.relative, "corrections relative to the previous (RSI_ON #RELATIVE)");
   cmd->add_option("--settle", run.settle_cycles, "cycles to hold the target before sending Stop")->capture_default_str();
-  cmd->add_option("--robot", run.robot,
-                  "the robot's ADDR or ADDR:PORT; only it is answered (default: the first sender in the motion's pose)");
   cmd->add_option("--silence", run.silence_s, "s without a <Rob> from the robot before it counts as stopped")
       ->capture_default_str();
   cmd->add_option("--connect-timeout", run.connect_s, "s to wait for the robot's first <Rob> in the motion's pose")

@@ -177,8 +177,9 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
   return m;
 }
 
+// The truth's model plays the cell; the planner knows only the user's.
 StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec)
-    : StreamingPlanner(robot, spec, twin_motion(robot, spec)) {}
+    : StreamingPlanner(models::load_learner_robot(spec.robot_urdf), spec, twin_motion(robot, spec)) {}
 
 ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
   StreamingPlanner plan(robot, spec);

@@ -58,6 +58,7 @@ std::string LearningOptions::data_label() const { return data.empty() ? kDefault
 limiter::DatasetOptions LearningOptions::dataset_options() const {
   limiter::DatasetOptions d;
   d.payload_transform = !no_transform;
+  d.robot = std::make_shared<const models::RobotDescription>(models::load_learner_robot(robot_urdf));
   return d;
 }
 
@@ -96,6 +97,7 @@ const char* to_string(Staleness staleness) {
     case Staleness::kFormat: return "format";
     case Staleness::kDatasetHash: return "dataset hash";
     case Staleness::kOptions: return "options";
+    case Staleness::kRobot: return "robot model";
   }
   return "?";
 }
@@ -159,6 +161,9 @@ ModelState envelope_state(const std::string& dir, const limiter::Dataset& datase
     if (m.dataset_hash() != dataset.hash) {
       state.staleness = Staleness::kDatasetHash;
       state.detail = hash_detail(m.dataset_hash(), dataset);
+    } else if (m.robot() != dataset.robot) {
+      state.staleness = Staleness::kRobot;
+      state.detail = "trained with " + m.robot().describe() + ", asked for " + dataset.robot.describe();
     } else if (m.alpha() != options.alpha || m.gamma() != options.gamma || m.calibrated() != options.calibrate) {
       state.staleness = Staleness::kOptions;
       state.detail = "trained with " + envelope_options(m.alpha(), m.gamma(), m.calibrated()) + ", asked for " +
@@ -177,6 +182,7 @@ std::string train_command(const LearningOptions& options, const std::vector<int>
   std::string command = "twin train";
   if (!options.data.empty()) command += " --data " + options.data;
   if (options.model != kDefaultModels) command += " --model " + options.model;
+  if (!options.robot_urdf.empty()) command += " --robot " + options.robot_urdf;
   std::string joints;
   for (int axis : axes) joints += (joints.empty() ? "" : ",") + std::string(models::axis_name(axis));
   return command + " --joint " + joints + " --models " + kinds;
@@ -248,6 +254,7 @@ ClosedLoopModels closed_loop_models(const app::ClosedLoopSpec& spec) {
   ClosedLoopModels m;
   m.learning.model = spec.model_dir;
   m.learning.data = spec.data;
+  m.learning.robot_urdf = spec.robot_urdf;
   m.envelope = spec.planner == app::PlannerKind::kSafeBrake;
   if (!m.envelope) m.kinds = "xgb_conservative";
   if (spec.bounds == app::BoundsKind::kOracle) return m;

@@ -180,7 +180,7 @@ class DriveSession {
  public:
   DriveSession(DriveOptions* o, const std::function<void(const rsi::Endpoint&)>& listening)
       : o_(*o),
-        robot_(models::load_default_robot()),
+        robot_(models::load_learner_robot(o->spec.robot_urdf)),
         lock_(lock_options(o->robot)),
         config_(rsi::read_config_or_example(o->config)),
         listen_at_(rsi::Endpoint::parse(o->listen, "--listen")),

@@ -141,6 +141,7 @@ namespace {
 // One compiled model per tool the recordings carry (a grid has a dozen payloads).
 class DynamicsByTool {
  public:
+  explicit DynamicsByTool(const models::RobotDescription& robot) : robot_(robot) {}
   models::AxisDynamics* of(const RecordingMeta& meta) {
     // A tool of its own (tool_load), or the barbell of payload_kg (keyed by a
     // negative mass, never a tool's).
@@ -149,15 +150,15 @@ class DynamicsByTool {
                                    : Key{-1, meta.payload_kg, meta.disc_offset_m};
     auto& dynamics = by_tool_[key];
     if (!dynamics) {
-      static const models::RobotDescription robot = models::load_default_robot();
       dynamics = std::make_unique<models::AxisDynamics>(
-          robot, meta.tool_load ? models::payload_of(t) : models::barbell_payload(meta.payload_kg, meta.disc_offset_m));
+          robot_, meta.tool_load ? models::payload_of(t) : models::barbell_payload(meta.payload_kg, meta.disc_offset_m));
     }
     return dynamics.get();
   }
 
  private:
   using Key = std::array<double, 10>;
+  const models::RobotDescription& robot_;
   std::map<Key, std::unique_ptr<models::AxisDynamics>> by_tool_;
 };
 

@@ -19,7 +19,7 @@ using nlohmann::json;
 // and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3);
 // 6: the torque budget's loss with speed, the fitted torques taken back to rest;
 // 7: the jerk peak read only where it drives |a| up, and an inertia offset.
-constexpr const char* kFormat = "twin-envelope-model 7";
+constexpr const char* kFormat = "twin-envelope-model 8";
 
 // Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
 constexpr int kCreditSteps = 10;
@@ -282,6 +282,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
   EnvelopeModel m;
   m.axis_ = d.axis;
   m.dataset_hash_ = d.hash;
+  m.robot_ = d.robot;
   m.bandwidth_ = options.bandwidth;
   m.alpha_ = options.alpha;
   m.gamma_ = options.gamma;
@@ -660,6 +661,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"features", envelope_feature_names(axis_)},
                     {"targets", {"v", "1/a_accel", "1/a_brake", "1/j"}},
                     {"dataset_hash", dataset_hash_},
+                    {"robot", {{"urdf", robot_.file}, {"hash", robot_.hash}}},
                     {"bandwidth", bandwidth_},
                     {"alpha", alpha_},
                     {"gamma", gamma_},
@@ -693,6 +695,8 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     if (doc.at("features").get<std::vector<std::string>>() != envelope_feature_names(m.axis_))
       throw std::runtime_error(path + ": features: not this program's envelope features for " + axis);
     m.dataset_hash_ = doc.at("dataset_hash").get<std::string>();
+    m.robot_.file = doc.at("robot").at("urdf").get<std::string>();
+    m.robot_.hash = doc.at("robot").at("hash").get<std::string>();
     m.bandwidth_ = doc.at("bandwidth").get<double>();
     m.alpha_ = doc.at("alpha").get<double>();
     m.gamma_ = doc.at("gamma").get<double>();

@@ -26,7 +26,14 @@ EnvelopeSet load_envelope_set(const std::string& dir) {
 LearnedLimiter::LearnedLimiter(const models::RobotDescription& robot, const models::Payload& payload,
                                EnvelopeSet envelopes)
     : payload_(payload), envelopes_(std::move(envelopes)), dynamics_(robot, payload) {
-  for (int axis = 0; axis < kAxes; ++axis) rated_velocity_[axis] = robot.axes[axis].rated_velocity;
+  const models::RobotModelId id = models::robot_model_id(robot);
+  for (int axis = 0; axis < kAxes; ++axis) {
+    rated_velocity_[axis] = robot.axes[axis].rated_velocity;
+    if (envelopes_[axis] && envelopes_[axis]->robot() != id)
+      throw std::invalid_argument(std::string("the envelope of ") + models::axis_name(axis) +
+                                  " was trained with robot model " + envelopes_[axis]->robot().describe() +
+                                  ", not with " + id.describe() + "; train it with the one planned with (--robot)");
+  }
 }
 
 Status LearnedLimiter::begin_motion(const JointVector& start, const JointVector& target) {

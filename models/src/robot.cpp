@@ -153,6 +153,7 @@ RobotDescription load_robot(const std::string& urdf_path) {
   if (in.bad()) throw fail("cannot read file");
   RobotDescription robot;
   robot.urdf_text = ss.str();
+  robot.urdf_path = p;
   if (robot.urdf_text.empty()) throw fail("file is empty");
 
   std::string errors;
@@ -245,6 +246,21 @@ std::string models_dir() {
 std::string default_urdf_path() { return models_dir() + "/kr210_r2700_extra.urdf"; }
 
 RobotDescription load_default_robot() { return load_robot(default_urdf_path()); }
+
+RobotDescription load_learner_robot(const std::string& urdf_path) {
+  if (urdf_path.empty()) return load_default_robot();
+  try {
+    return load_robot(urdf_path);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("robot model ") + e.what());
+  }
+}
+
+std::string RobotModelId::describe() const { return file + " (hash " + hash + ")"; }
+
+RobotModelId robot_model_id(const RobotDescription& robot) {
+  return {std::filesystem::path(robot.urdf_path).filename().string(), hash_text(robot.urdf_text)};
+}
 
 std::string mesh_basename(const std::string& filename) {
   const std::size_t slash = filename.find_last_of("/\\");

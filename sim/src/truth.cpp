@@ -41,6 +41,13 @@ TruthSpec parse_truth(const std::string& text, const std::string& option) {
   return spec;
 }
 
+void set_replay_robot(TruthSpec* spec, const std::string& urdf, const std::string& option) {
+  if (!urdf.empty() && spec->kind != TruthSpec::Kind::kLearned)
+    throw std::invalid_argument(option + ": the model a learned:DIR Limiter's envelopes were trained with, but the "
+                                "Limiter here is " + spec->name + " (the twin's physics keep their own model)");
+  spec->learner_urdf = urdf;
+}
+
 models::RobotDescription cell_robot(const models::RobotDescription& nominal, const Cell& cell) {
   models::RobotDescription robot = nominal;
   for (const std::string& link : cell_link_names()) {
@@ -98,9 +105,11 @@ Truth::~Truth() = default;
 std::unique_ptr<limiter::Limiter> Truth::make_limiter() const {
   if (spec_.kind == TruthSpec::Kind::kLearned) {
     try {
-      // A replayed cell's envelope, keyed as the learner keys it: the nominal
-      // model and the declared tool.
-      return std::make_unique<limiter::LearnedLimiter>(nominal_, declared_, limiter::load_envelope_set(spec_.path));
+      // A replayed cell's envelope, keyed as the learner keys it: the model it
+      // was trained with and the declared tool.
+      const models::RobotDescription learner =
+          spec_.learner_urdf.empty() ? nominal_ : models::load_learner_robot(spec_.learner_urdf);
+      return std::make_unique<limiter::LearnedLimiter>(learner, declared_, limiter::load_envelope_set(spec_.path));
     } catch (const std::exception& e) {
       throw std::invalid_argument(spec_.option + " " + spec_.key + ": " + e.what());
     }

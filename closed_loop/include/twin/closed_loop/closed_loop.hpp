@@ -43,6 +43,8 @@ struct ClosedLoopSpec {
   BoundsKind bounds = BoundsKind::kReal;
   std::string model_dir = "data/models"; // learned models: envelope/ (safe-brake), xgb_conservative/ (thesis)
   std::string data;                      // the recordings they come from ("" = the thesis grid in data/)
+  std::string robot_urdf;                // the learner's rigid-body model (--robot; "" = the shipped one):
+                                         // the planner's and its models', never the truth's
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
@@ -134,10 +136,13 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
 // (twin_sensor_client) does not link the twin: a client on a real cell needs none.
 class StreamingPlanner {
  public:
-  // The planner on `motion` with the models in spec.model_dir. Throws
-  // std::invalid_argument naming a bad option, or bounds the motion cannot give.
+  // The planner on `motion` with the models in spec.model_dir, knowing `robot`
+  // (the learner's: the models' rigid-body model, refused if they were trained
+  // with another). Throws std::invalid_argument naming a bad option, or bounds
+  // the motion cannot give.
   StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion motion);
-  // On the twin: StreamingPlanner(robot, spec, twin_motion(robot, spec)).
+  // On the twin whose truth runs on `robot`: StreamingPlanner(the learner's
+  // robot, spec.robot_urdf, spec, twin_motion(robot, spec)).
   StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
   ~StreamingPlanner();
   // The next command; the last one again once the planner has finished or failed.
@@ -161,7 +166,8 @@ class StreamingPlanner {
 
 // The learned models `spec` needs (the envelope, or the conservative next-sample
 // model) must be in spec.model_dir (model_store.hpp checks and trains them).
-// Throws std::invalid_argument naming the bad option.
+// `robot` is the truth's (its physics, Limiter and monitor); the planner's is
+// spec.robot_urdf's. Throws std::invalid_argument naming the bad option.
 ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
 
 // `twin plan --program`: the program's steps in closed loop one after another,

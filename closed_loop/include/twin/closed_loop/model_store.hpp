@@ -29,6 +29,14 @@ namespace twin::closed_loop {
 inline constexpr const char* kDefaultData = "data/grid";          // the thesis grid, recorded by `twin train`
 inline constexpr const char* kDefaultExtended = "data/extended";  // the extended set (`twin coverage`)
 inline constexpr const char* kDefaultModels = "data/models";
+// --robot (`drive`: --robot-urdf, its --robot being the robot's address).
+inline constexpr const char* kRobotUrdfHelp =
+    "the learner's rigid-body model, a URDF of the 7 axes (the dataset's dynamics, the envelope's inertia and gravity "
+    "fits, the planner's learned Limiter; models trained with another are refused); the twin's truth keeps its own "
+    "(default: the shipped KR 210 R2700 extra); alias --robot-urdf";
+inline constexpr const char* kReplayRobotHelp =
+    "with --limiter learned:DIR: the URDF its envelopes were trained with (the physics keep the shipped one); alias "
+    "--robot-urdf";
 
 // "linear,xgb" -> the kinds; throws std::invalid_argument naming --models.
 std::vector<limiter::ModelKind> parse_model_kinds(const std::string& text);
@@ -43,6 +51,9 @@ struct LearningOptions {
   limiter::TrainingOptions training;
   limiter::EnvelopeOptions envelope;
   bool no_transform = false;
+  // The learner's rigid-body model (--robot URDF; models::load_learner_robot): the
+  // datasets' dynamics, so the envelopes'. "" = the shipped one.
+  std::string robot_urdf;
 
   // The recordings folders; the default grid is recorded for `joints` where
   // files are missing (resumable): for the commands that train.
@@ -61,8 +72,10 @@ struct LearningOptions {
 };
 
 // Why a saved model is not used; kFresh when it is.
-enum class Staleness { kFresh, kMissing, kFormat, kDatasetHash, kOptions };
-const char* to_string(Staleness staleness);  // "fresh", "missing", "format", "dataset hash", "options"
+// kRobot: an envelope trained with another rigid-body model (--robot) than asked for.
+enum class Staleness { kFresh, kMissing, kFormat, kDatasetHash, kOptions, kRobot };
+// "fresh", "missing", "format", "dataset hash", "options", "robot model"
+const char* to_string(Staleness staleness);
 
 struct ModelState {
   Staleness staleness = Staleness::kMissing;

@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -88,6 +89,9 @@ struct DatasetOptions {
   double dt_s = 0.004;                        // recordings with another sample time are refused
   // A sample is moving when |v| exceeds this share of the recording's largest |v|.
   double moving_share = 0.002;
+  // The learner's rigid-body model the motions' inertia and gravity come from
+  // (models::load_learner_robot); null: the shipped one.
+  std::shared_ptr<const models::RobotDescription> robot;
   bool IsValid(std::string* why) const;
 };
 
@@ -105,6 +109,9 @@ struct Dataset {
   int axis = 0;
   DatasetOptions options;
   std::string hash;  // of the recordings' bytes and the options: keys trained models
+  // The rigid-body model of the motions' dynamics: keys the envelope (the
+  // next-sample predictors' features hold none of it).
+  models::RobotModelId robot;
   std::vector<std::string> feature_names;
   std::vector<FeatureVector> x;
   std::vector<std::array<double, kQuantities>> y;  // next v, a, j, times the target factor

@@ -176,6 +176,9 @@ class EnvelopeModel {
   double gamma() const { return gamma_; }
   bool calibrated() const { return calibrated_; }
   const std::string& dataset_hash() const { return dataset_hash_; }
+  // The rigid-body model its inertia and gravity fits were made with: predicting
+  // with another carries the fitted torques to the wrong limits.
+  const models::RobotModelId& robot() const { return robot_; }
   // Per peak, the scale that makes the leave-one-out predictions of the training
   // motions conservative (<= 1); applied by predict().
   const std::array<double, kEnvelopeTargets>& conservative_factor() const { return factor_; }
@@ -216,6 +219,7 @@ class EnvelopeModel {
 
   int axis_ = 0;
   std::string dataset_hash_;
+  models::RobotModelId robot_;
   double bandwidth_ = 0.5;        // of the kernel, in standardized units
   double alpha_ = 0, gamma_ = 1.5;  // EnvelopeOptions
   bool calibrated_ = true;

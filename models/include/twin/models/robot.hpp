@@ -61,6 +61,7 @@ struct RobotDescription {
   DriveData drives;
   std::map<std::string, LinkInertialEdit> link_edits;  // by link name; empty: the URDF as it is
   std::string urdf_text;   // as loaded (hashed into recordings' metadata)
+  std::string urdf_path;   // as given to load_robot
   std::string assets_dir;  // absolute folder of the meshes
 };
 
@@ -73,6 +74,23 @@ std::string models_dir();
 // The URDF shipped in models_dir().
 RobotDescription load_default_robot();
 std::string default_urdf_path();
+
+// The learner's rigid-body model (the dataset's dynamics, the envelope's fits,
+// the planner's learned Limiter): the user's URDF, or the shipped one for "".
+// The twin's truth never takes it: it plays a cell nobody knows. Throws
+// std::runtime_error("robot model <file>: <what is wrong>").
+RobotDescription load_learner_robot(const std::string& urdf_path);
+
+// Which rigid-body model a learned model was trained with: the URDF's file name
+// (for messages) and the hash of its text (what decides: the same text anywhere
+// is the same model).
+struct RobotModelId {
+  std::string file, hash;
+  std::string describe() const;  // "heavy.urdf (hash 0123456789abcdef)"
+  bool operator==(const RobotModelId& o) const { return hash == o.hash; }
+  bool operator!=(const RobotModelId& o) const { return hash != o.hash; }
+};
+RobotModelId robot_model_id(const RobotDescription& robot);
 
 // A payload rigidly attached to the flange, in the flange frame (z along the flange
 // normal, y along the barbell's bar, as in the thesis's equations 2-1/2-2).

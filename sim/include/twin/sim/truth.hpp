@@ -32,7 +32,14 @@ struct TruthSpec {
   std::string key = "reference";
   std::string name = "reference";  // as it was named (a cell by its file), for messages
   std::string option = "--truth";  // where it was named, for messages
+  // learned:DIR: the rigid-body model its envelopes were trained with (--robot;
+  // "" = the nominal one). Only the replayed Limiter takes it: the physics stay
+  // nominal.
+  std::string learner_urdf;
 };
+// Sets spec->learner_urdf; throws std::invalid_argument naming `option` for a
+// non-empty `urdf` beside a truth that is not learned:DIR (its Limiter learns nothing).
+void set_replay_robot(TruthSpec* spec, const std::string& urdf, const std::string& option = "--robot");
 // Parses a truth's name; reads and checks a cell file, and loads a learned folder's
 // envelopes once, so that a missing or broken one is refused where it is named.
 // Throws std::invalid_argument naming `option` and the file.
