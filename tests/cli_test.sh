@@ -94,6 +94,22 @@ for m in ('linear', 'xgb'):
 "$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models linear,xgb --rounds 50 --json \
   > "$dir/eval2.json"
 check "evaluate: cached models give identical tables" cmp -s "$dir/eval.json" "$dir/eval2.json"
+# Scored on recordings the user names (another tool's), held out whole; the train split stays.
+echo '{"mass": 60, "x": 0, "y": 0, "z": 150, "a": 0, "b": 0, "c": 0, "jx": 1.2, "jy": 1.2, "jz": 0.8}' > "$dir/held_tool.json"
+"$twin" record-grid --joint E1 --tool "$dir/held_tool.json" --out "$dir/held" > /dev/null 2>&1
+"$twin" evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models linear,xgb --rounds 50 \
+  --test-data "$dir/held" --json > "$dir/eval_held.json"
+check "evaluate --test-data: scored on the named recordings, the train split unchanged" python3 -c "
+import json; a = json.load(open('$dir/eval.json')); b = json.load(open('$dir/eval_held.json'))
+assert b['test_data'] == '$dir/held', b.get('test_data')
+for kind in ('linear', 'xgb'):
+    assert a['models'][kind]['E1']['train'] == b['models'][kind]['E1']['train'], kind
+    assert a['models'][kind]['E1']['test'] != b['models'][kind]['E1']['test'], kind
+    assert b['models'][kind]['E1']['test']['a']['mae_pct'] > 0, kind
+assert a['envelope']['E1']['train'] == b['envelope']['E1']['train']
+assert b['envelope']['E1']['test']['v']['motions'] > 0, b['envelope']['E1']['test']"
+refused "evaluate --test-data: not a folder" "--test-data: .*nowhere is not a folder" \
+  evaluate --data "$dir/grid" --model "$dir/models" --joint E1 --models linear --test-data "$dir/nowhere"
 "$twin" record --joint E1 --pose shorter --payload 76 --limiter "learned:$dir/models" --out "$dir/l.csv" --json \
   > "$dir/l.json"
 check "record under the learned Limiter" grep -q '"max_abs_v"' "$dir/l.json"

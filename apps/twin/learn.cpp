@@ -128,6 +128,8 @@ void register_evaluate(CLI::App& app) {
   auto* json = new bool(false);
   auto* predictions = new std::string;
   add_learning_options(cmd, o);
+  cmd->add_option("--test-data", o->test_data, "score every motion of these recordings folders (held out whole, e.g. "
+                                               "recorded with another tool) instead of the test split of --data");
   cmd->add_option("--predictions", *predictions,
                   "also write truth and prediction of every test motion, DIR/<model>/<AXIS>/<recording>_<n>.csv");
   cmd->add_flag("--json", *json, "print the tables as one JSON line");

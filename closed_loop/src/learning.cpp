@@ -147,9 +147,16 @@ json evaluate_models(const LearningOptions& o, const std::string& predictions_di
                      const std::function<void(const AxisEvaluation&)>& on_axis) {
   const std::vector<limiter::ModelKind> kinds = parse_model_kinds(o.models);
   const std::vector<std::string> data = o.recorded_data_dirs();
+  const std::vector<std::string> test_data = o.test_data.empty() ? data : recordings_folders(o.test_data, "--test-data");
+  limiter::DatasetOptions test_options = o.dataset_options();
+  test_options.all_test = !o.test_data.empty();
   json out = {{"models", json::object()}};
+  if (!o.test_data.empty()) out["test_data"] = o.test_data;
   for (int axis : sim::parse_joints(o.joints)) {
     const limiter::Dataset d = limiter::build_dataset(data, axis, o.dataset_options());
+    // The models' freshness is the training data's; the scores are the held-out data's.
+    const limiter::Dataset t = o.test_data.empty() ? limiter::Dataset() : limiter::build_dataset(test_data, axis, test_options);
+    const limiter::Dataset& test = o.test_data.empty() ? d : t;
     AxisEvaluation evaluation;
     evaluation.axis = axis;
     for (limiter::ModelKind kind : kinds) {
@@ -157,18 +164,17 @@ json evaluate_models(const LearningOptions& o, const std::string& predictions_di
       ModelErrors& e = evaluation.models.emplace_back();
       e.kind = kind;
       e.train = limiter::evaluate_predictor(*model, d, d.rows(false));
-      e.test = limiter::evaluate_predictor(*model, d, d.rows(true));
+      e.test = limiter::evaluate_predictor(*model, test, test.rows(true));
       json& m = out["models"][limiter::to_string(kind)][models::axis_name(axis)];
       for (int q = 0; q < limiter::kQuantities; ++q) {
         m["train"][limiter::quantity_name(q)] = errors_json(e.train.quantity[q]);
         m["test"][limiter::quantity_name(q)] = errors_json(e.test.quantity[q]);
       }
-      if (!predictions_dir.empty()) write_predictions(predictions_dir, *model, d);
+      if (!predictions_dir.empty()) write_predictions(predictions_dir, *model, test);
     }
     const limiter::EnvelopeModel envelope = require_envelope(o, d);
-    const limiter::EnvelopeData envelope_data = limiter::envelope_data(d);
-    evaluation.envelope_train = envelope_errors(envelope, d, envelope_data, false);
-    evaluation.envelope_test = envelope_errors(envelope, d, envelope_data, true);
+    evaluation.envelope_train = envelope_errors(envelope, d, limiter::envelope_data(d), false);
+    evaluation.envelope_test = envelope_errors(envelope, test, limiter::envelope_data(test), true);
     out["envelope"][models::axis_name(axis)] = {{"train", envelope_errors_json(evaluation.envelope_train)},
                                                 {"test", envelope_errors_json(evaluation.envelope_test)}};
     if (on_axis) on_axis(evaluation);

@@ -28,6 +28,18 @@ std::vector<limiter::ModelKind> parse_model_kinds(const std::string& text) {
   return kinds;
 }
 
+std::vector<std::string> recordings_folders(const std::string& list, const std::string& option) {
+  std::vector<std::string> dirs;
+  std::stringstream in(list);
+  std::string dir;
+  while (std::getline(in, dir, ',')) {
+    if (!fs::is_directory(dir)) throw std::invalid_argument(option + ": " + dir + " is not a folder");
+    dirs.push_back(dir);
+  }
+  if (dirs.empty()) throw std::invalid_argument(option + ": expected a folder");
+  return dirs;
+}
+
 std::vector<std::string> LearningOptions::recorded_data_dirs() const {
   if (data.empty()) {
     if (!fs::is_directory(kDefaultData))
@@ -35,15 +47,7 @@ std::vector<std::string> LearningOptions::recorded_data_dirs() const {
                                   " is not recorded yet (twin train records it)");
     return {kDefaultData};
   }
-  std::vector<std::string> dirs;
-  std::stringstream in(data);
-  std::string dir;
-  while (std::getline(in, dir, ',')) {
-    if (!fs::is_directory(dir)) throw std::invalid_argument("--data: " + dir + " is not a folder");
-    dirs.push_back(dir);
-  }
-  if (dirs.empty()) throw std::invalid_argument("--data: expected a folder");
-  return dirs;
+  return recordings_folders(data, "--data");
 }
 
 std::vector<std::string> LearningOptions::data_dirs() const {

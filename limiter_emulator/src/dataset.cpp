@@ -170,7 +170,7 @@ void add_motions(Dataset* d, const Recording& r, const std::string& file, Dynami
   for (double v : p.v) peak = std::max(peak, std::abs(v));
   const double moving_v = o.moving_share * peak;
   const size_t n = p.v.size();
-  const bool is_test = std::find(o.test_payloads.begin(), o.test_payloads.end(), r.meta.payload_kg) !=
+  const bool is_test = o.all_test || std::find(o.test_payloads.begin(), o.test_payloads.end(), r.meta.payload_kg) !=
                        o.test_payloads.end();
   size_t k = 0;
   while (k < n) {
@@ -257,7 +257,11 @@ Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const Data
       << options.derivation.order << " cutoff " << options.derivation.cutoff_hz << " diff "
       << static_cast<int>(options.derivation.difference) << " moving " << options.moving_share << " test";
   for (double p : options.test_payloads) key << ' ' << p;
-  DynamicsByTool dynamics;
+  if (options.all_test) key << " all";
+  static const models::RobotDescription shipped = models::load_default_robot();
+  const models::RobotDescription& robot = options.robot ? *options.robot : shipped;
+  d.robot = models::robot_model_id(robot);
+  DynamicsByTool dynamics(robot);
   for (const std::string& dir : dirs) {
     const fs::path folder = fs::path(dir) / models::axis_name(axis);
     std::vector<std::string> files;
@@ -276,8 +280,9 @@ Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const Data
     }
   }
   d.hash = models::hash_text(key.str());
-  if (d.rows(false).empty()) throw std::runtime_error("dataset of " + std::string(models::axis_name(axis)) +
-                                                      ": no motion in the train split");
+  if (d.rows(options.all_test).empty())
+    throw std::runtime_error("dataset of " + std::string(models::axis_name(axis)) + ": no motion in the " +
+                             (options.all_test ? "recordings" : "train split"));
   return d;
 }
 

@@ -66,9 +66,10 @@ struct AxisEvaluation {
   EnvelopeErrors envelope_train, envelope_test;
 };
 // The saved models of every axis (refused in one line when missing or stale:
-// evaluating never trains) on their dataset's splits; with `predictions_dir`
+// evaluating never trains) on their dataset's splits, or with options.test_data
+// "test" on every motion of those recordings instead; with `predictions_dir`
 // also write_predictions() of each. Returns {models: {kind: {AXIS: {train,
-// test}}}, envelope: {AXIS: {train, test}}}.
+// test}}}, envelope: {AXIS: {train, test}}[, test_data]}.
 nlohmann::json evaluate_models(const LearningOptions& options, const std::string& predictions_dir,
                                const std::function<void(const AxisEvaluation&)>& on_axis = {});
 

@@ -33,13 +33,17 @@ inline constexpr const char* kDefaultModels = "data/models";
 inline constexpr const char* kRobotUrdfHelp =
     "the learner's rigid-body model, a URDF of the 7 axes (the dataset's dynamics, the envelope's inertia and gravity "
     "fits, the planner's learned Limiter; models trained with another are refused); the twin's truth keeps its own "
-    "(default: the shipped KR 210 R2700 extra); alias --robot-urdf";
+    "(default: the shipped KR 210 R2700 extra); on twin drive only --robot-urdf, its --robot being the robot's "
+    "address";
 inline constexpr const char* kReplayRobotHelp =
-    "with --limiter learned:DIR: the URDF its envelopes were trained with (the physics keep the shipped one); alias "
-    "--robot-urdf";
+    "with --limiter learned:DIR: the URDF its envelopes were trained with (the physics keep the shipped one)";
 
 // "linear,xgb" -> the kinds; throws std::invalid_argument naming --models.
 std::vector<limiter::ModelKind> parse_model_kinds(const std::string& text);
+
+// "A,B" -> the folders A and B; throws std::invalid_argument naming `option` for
+// one that is not a folder, or none.
+std::vector<std::string> recordings_folders(const std::string& list, const std::string& option);
 
 // The options `twin train`, `twin evaluate` and the commands that host a learned
 // Limiter share: where the recordings and the models are, and how to train.
@@ -54,6 +58,9 @@ struct LearningOptions {
   // The learner's rigid-body model (--robot URDF; models::load_learner_robot): the
   // datasets' dynamics, so the envelopes'. "" = the shipped one.
   std::string robot_urdf;
+  // `twin evaluate` only: recordings folders scored whole, as held out (e.g. with
+  // another tool), in place of the test split of `data`.
+  std::string test_data;
 
   // The recordings folders; the default grid is recorded for `joints` where
   // files are missing (resumable): for the commands that train.

@@ -86,6 +86,7 @@ struct DatasetOptions {
   DerivationOptions derivation;
   bool payload_transform = true;              // eq. 3-2, on as the thesis found it better
   std::vector<double> test_payloads = {6, 76};  // table 3-1
+  bool all_test = false;  // every motion in the test split: recordings held out whole (another tool's)
   double dt_s = 0.004;                        // recordings with another sample time are refused
   // A sample is moving when |v| exceeds this share of the recording's largest |v|.
   double moving_share = 0.002;
