@@ -18,7 +18,8 @@ using nlohmann::json;
 // conservative factor graded by the distance to the nearest recorded pose; 4: a
 // and j fitted as the torque they take; 5: the fit's alpha and gamma (eq. 3-3);
 // 6: the torque budget's loss with speed, the fitted torques taken back to rest;
-// 7: the jerk peak read only where it drives |a| up, and an inertia offset.
+// 7: the jerk peak read only where it drives |a| up, and an inertia offset; 8: the
+// rigid-body model (URDF) the torques were fitted with.
 constexpr const char* kFormat = "twin-envelope-model 8";
 
 // Gravity shares of its help the fit tries (see EnvelopeModel::gravity_credit).
