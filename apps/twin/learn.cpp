@@ -29,6 +29,7 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--seed", o->training.seed, "training seed (row and column sampling)")->capture_default_str();
   cmd->add_option("--threads", o->training.threads, "training threads (0 = all cores)")->capture_default_str();
   cmd->add_flag("--no-payload-transform", o->no_transform, "predict v, a, j instead of v * n_pw (eq. 3-2)");
+  cmd->add_option("--robot,--robot-urdf", o->robot_urdf, closed_loop::kRobotUrdfHelp);
 }
 
 namespace {
@@ -127,6 +128,8 @@ void register_evaluate(CLI::App& app) {
   auto* json = new bool(false);
   auto* predictions = new std::string;
   add_learning_options(cmd, o);
+  cmd->add_option("--test-data", o->test_data, "score every motion of these recordings folders (held out whole, e.g. "
+                                               "recorded with another tool) instead of the test split of --data");
   cmd->add_option("--predictions", *predictions,
                   "also write truth and prediction of every test motion, DIR/<model>/<AXIS>/<recording>_<n>.csv");
   cmd->add_flag("--json", *json, "print the tables as one JSON line");

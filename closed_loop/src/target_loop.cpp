@@ -66,7 +66,7 @@ TargetStreamResult run_target_stream(const models::RobotDescription& robot, app:
   motion.both_ways = true;
   auto truth_for_oracle = std::make_shared<sim::Truth>(spec.motion.truth, robot, sim::declared_payload(spec.motion));
   if (spec.bounds == app::BoundsKind::kOracle) motion.truth_limiter = &truth_for_oracle->limiter(), motion.owner = truth_for_oracle;
-  app::StreamingPlanner plan(robot, spec, std::move(motion));
+  app::StreamingPlanner plan(models::load_learner_robot(spec.robot_urdf), spec, std::move(motion));
   app::TwinCell cell(robot, spec, start, extent);
   sim::RsiController& controller = *cell.controller;
 
