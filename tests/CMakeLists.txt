@@ -27,10 +27,12 @@ add_test(NAME mismatched_truth_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mis
 add_test(NAME demo_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:twin>)
 add_test(NAME target_stream_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/target_stream_test.sh $<TARGET_FILE:twin>
   ${PROJECT_SOURCE_DIR}/examples/streams)
+add_test(NAME own_cell_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/own_cell_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/examples)
 # --robot URDF: the learner's model is the user's (the shipped URDF and meshes to derive one from).
 add_test(NAME robot_model_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_model_test.sh $<TARGET_FILE:twin>
   ${PROJECT_SOURCE_DIR}/models)
-set_tests_properties(cli_test cells_test mismatched_truth_test target_stream_test robot_model_test PROPERTIES
+set_tests_properties(cli_test cells_test mismatched_truth_test target_stream_test own_cell_test robot_model_test PROPERTIES
   FIXTURES_REQUIRED models)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.
 add_test(NAME tune_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tune_test.sh $<TARGET_FILE:twin>
