@@ -34,6 +34,22 @@ import json; s = json.load(open('$dir/sine.json')); assert [a['axis'] for a in s
 "$twin" plan --target-stream "$streams/stopping.csv" --start-pose $pose > "$dir/stopping.txt"
 check "a terminal line per axis" bash -c "grep -q '^  A1: error while it moves' '$dir/stopping.txt' && grep -q '^  A6:' '$dir/stopping.txt'"
 
+# Over RSI: drive follows the stream as a sensor's target (its callback), serve
+# plays the robot at the start pose, in lock-step.
+port=$((22000 + $$ % 2000))
+"$twin" drive --listen "127.0.0.1:$port" --target-stream "$streams/stopping.csv" --start-pose $pose --json > "$dir/drive.json" &
+client=$!
+for _ in $(seq 200); do grep -q "0100007F$(printf ':%04X ' $port)" /proc/net/udp && break; sleep 0.1; done
+"$twin" serve --sensor "127.0.0.1:$port" --joint A1,A6 --start-pose $pose --target 80,180 --lockstep --json > "$dir/serve.json"
+wait "$client"
+check "over RSI: the robot at the stream's final target, 0 stops, ended by the client's Stop" python3 -c "
+import json; d = json.load(open('$dir/drive.json')); s = json.load(open('$dir/serve.json'))
+assert d['reached'] and d['stops'] == 0 and d['final_error'] < 1e-3, d
+assert abs(d['final_position']['A1'] - 80) < 1e-3 and abs(d['final_position']['A6'] - 180) < 1e-3, d
+assert s['ended_by'] == 'client stop' and s['stops'] == 0 and s['late_packets'] == 0, s"
+fails_in_one_line "drive: --joint beside a stream" "not with --target-stream" \
+  "$twin" drive --listen 127.0.0.1:1 --target-stream "$streams/stopping.csv" --joint A2
+
 # Bad stream files: the file and line named, exit != 0, no trace written.
 bad_stream() {  # bad_stream NAME EXPECTED TEXT
   printf '%b' "$3" > "$dir/bad.csv"

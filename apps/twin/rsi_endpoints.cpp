@@ -18,7 +18,7 @@ template <typename Options>
 struct EndpointCommand {
   Options run;
   MotionOptions motion;
-  std::string program;  // --program FILE
+  std::string program, stream;  // --program FILE, --target-stream FILE (drive)
   bool json = false;
 };
 using ServeCommand = EndpointCommand<ServeOptions>;
@@ -82,6 +82,7 @@ void register_drive(CLI::App& app) {
   cmd->add_option("--listen", run.listen, "ADDR:PORT to bind (the config's IP_NUMBER:PORT on a cell)")->required();
   add_motion_options(cmd, &o->motion, kMotionOnly);
   cmd->add_option("--program", o->program, "a motion program (JSON; README): its steps one after another, one RSI session");
+  cmd->add_option("--target-stream", o->stream, "follow a target that moves (CSV t,<axes>; README) from --start-pose");
   cmd->add_option("--robot", run.robot,
                   "the robot's ADDR or ADDR:PORT; only it is answered (default: the first sender in the motion's pose)");
   add_closed_loop_options(cmd, &run.spec, true);
@@ -107,8 +108,10 @@ void register_drive(CLI::App& app) {
     guarded("drive", [&] {
       finish_motion_options(&o->motion);
       if (!o->program.empty()) refuse_beside_program(cmd, {});
+      if (!o->stream.empty() && (cmd->count("--joint") || cmd->count("--target")))
+        throw std::invalid_argument("--joint, --target: not with --target-stream (the stream names its axes and targets)");
       take_motion(o->motion, &o->run.spec);
-      closed_loop::drive_on_twin(&o->run, o->program);
+      closed_loop::drive_on_twin(&o->run, o->program, o->stream);
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;
       else std::printf("%s\n", describe(summary).c_str());

@@ -415,7 +415,7 @@ DriveSummary DriveSession::summary() const {
   if (!client_->stop_sent() && s.ended_by == "the robot went silent")
     s.stop_reasons.push_back("the robot stopped sending before the motion was done");
   s.planner_result = planner::to_string(plan.result());
-  s.time_ratio = plan.finished_at() > 0 ? plan.finished_at() * kRsiCycleS / plan.ptp_time() : 0;
+  s.time_ratio = plan.finished_at() > 0 && plan.ptp_time() > 0 ? plan.finished_at() * kRsiCycleS / plan.ptp_time() : 0;
   s.final_position = measured_;
   s.start = plans_[0]->start();
   s.restart = restart_note_;

@@ -54,18 +54,33 @@ planner::TargetStream read_target_stream(const models::RobotDescription& robot, 
   return planner::parse_target_stream(models::read_text_file(path), path, lower, upper);
 }
 
+app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::ClosedLoopSpec* spec,
+                                 const planner::TargetStream& stream) {
+  spec->planner = app::PlannerKind::kFollow;
+  app::validate(*spec);
+  app::PlannedMotion motion;
+  motion.start = stream_start(robot, spec, stream);
+  motion.target = stream.farthest_from(motion.start);
+  motion.both_ways = true;
+  if (spec->bounds == app::BoundsKind::kOracle) {
+    auto truth = std::make_shared<sim::Truth>(spec->motion.truth, robot, sim::declared_payload(spec->motion));
+    motion.truth_limiter = &truth->limiter();
+    motion.owner = truth;
+  }
+  return motion;
+}
+
+app::TargetSource stream_target_source(std::shared_ptr<const planner::TargetStream> stream) {
+  return [stream](double t, JointVector* target) {
+    stream->at(t, target);
+    return t >= stream->end_time();
+  };
+}
+
 TargetStreamResult run_target_stream(const models::RobotDescription& robot, app::ClosedLoopSpec spec,
                                      const planner::TargetStream& stream) {
-  spec.planner = app::PlannerKind::kFollow;
-  app::validate(spec);
-  const JointVector start = stream_start(robot, &spec, stream);
-  const JointVector extent = stream.farthest_from(start);
-  app::PlannedMotion motion;
-  motion.start = start;
-  motion.target = extent;
-  motion.both_ways = true;
-  auto truth_for_oracle = std::make_shared<sim::Truth>(spec.motion.truth, robot, sim::declared_payload(spec.motion));
-  if (spec.bounds == app::BoundsKind::kOracle) motion.truth_limiter = &truth_for_oracle->limiter(), motion.owner = truth_for_oracle;
+  app::PlannedMotion motion = stream_motion(robot, &spec, stream);
+  const JointVector start = motion.start, extent = motion.target;
   app::StreamingPlanner plan(models::load_learner_robot(spec.robot_urdf), spec, std::move(motion));
   app::TwinCell cell(robot, spec, start, extent);
   sim::RsiController& controller = *cell.controller;

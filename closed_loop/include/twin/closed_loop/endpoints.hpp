@@ -14,6 +14,8 @@ namespace twin::closed_loop {
 // axes the motion (or the program in `program_file`, when given) moves required.
 // A program also takes the controller's own run of it as the yardstick of its
 // time ratio. Throws naming the option, file or field.
-void drive_on_twin(app::DriveOptions* drive, const std::string& program_file);
+// With `stream_file` (--target-stream), a target that moves: the client follows
+// the stream's target as a sensor would give it (follow), from --start-pose.
+void drive_on_twin(app::DriveOptions* drive, const std::string& program_file, const std::string& stream_file = "");
 
 }  // namespace twin::closed_loop

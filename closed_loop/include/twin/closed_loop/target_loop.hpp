@@ -5,12 +5,14 @@
 // beside the fastest any planner could settle on this cell.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "twin/closed_loop/closed_loop.hpp"
+#include "twin/closed_loop/sensor_client.hpp"
 #include "twin/planner/target_stream.hpp"
 
 namespace twin::closed_loop {
@@ -43,6 +45,15 @@ struct TargetStreamResult {
 // The stream file, its targets checked against `robot`'s software limits.
 // Throws std::invalid_argument naming the file and line.
 planner::TargetStream read_target_stream(const models::RobotDescription& robot, const std::string& path);
+// The motion a stream makes of spec: its axes and first target into spec.motion
+// (the start from --pose or --start-pose), the planner follow; the plan's target
+// the stream's farthest, asked both ways (PlannedMotion::both_ways), and for
+// --bounds oracle the truth's Limiter. Throws naming the option.
+app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::ClosedLoopSpec* spec,
+                                 const planner::TargetStream& stream);
+// The stream as a sensor's target over RSI (SensorClient::Options::target_source):
+// its target at each cycle, final once its last row is past.
+app::TargetSource stream_target_source(std::shared_ptr<const planner::TargetStream> stream);
 // spec.motion gives the start pose (--pose or --start-pose), the tool, the truth
 // and the seed; its axes and target are the stream's. The planner is follow.
 TargetStreamResult run_target_stream(const models::RobotDescription& robot, app::ClosedLoopSpec spec,
