@@ -1,5 +1,7 @@
 #include "twin/planner/safe_brake.hpp"
 
+#include "constant_jerk.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -11,13 +13,9 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxLanding = 64;
 
-// One cycle of constant path jerk.
-struct PathState {
-  double s, v, a;
-};
-PathState advance(const PathState& x, double jerk, double t) {
-  return {x.s + x.v * t + x.a * t * t / 2 + jerk * t * t * t / 6, x.v + x.a * t + jerk * t * t / 2, x.a + jerk * t};
-}
+// The path parameter s (in .q), its speed and acceleration over a cycle of constant path jerk.
+using PathState = detail::JerkState;
+using detail::advance;
 
 // Within this share of the velocity limit the motion cruises (see step()).
 constexpr double kCruiseBand = 1e-3;
@@ -176,7 +174,7 @@ double SafeBrakePlanner::stop_position(double s, double v, double a, int* cycles
     // crosses 0 before a does; that is where it comes to rest at the latest.
     const double tau = (-a - std::sqrt(std::max(0.0, a * a - 2 * big_j * v))) / big_j;
     if (cycles) *cycles = static_cast<int>(std::ceil(tau / cycle_));
-    return advance({s, v, a}, big_j, tau).s;
+    return advance({s, v, a}, big_j, tau).q;
   }
   double peak = std::sqrt(big_j * v + a * a / 2), hold = 0;
   if (peak > big_a) {
@@ -188,24 +186,24 @@ double SafeBrakePlanner::stop_position(double s, double v, double a, int* cycles
   x = advance(x, 0, hold);
   x = advance(x, big_j, t3);
   if (cycles) *cycles = static_cast<int>(std::ceil((t1 + hold + t3) / cycle_));
-  return x.s;
+  return x.q;
 }
 
 bool SafeBrakePlanner::viable(double s, double v, double a, double jerk) const {
   const PathState next = advance({s, v, a}, jerk, cycle_);
   const double peak = peak_velocity({s, v, a}, jerk, cycle_);
-  const PathLimits lim = at(next.s, peak);
+  const PathLimits lim = at(next.q, peak);
   if (next.a > lim.a_pos * (1 + 1e-9) || next.a < -lim.a_neg * (1 + 1e-9)) return false;
   if (next.v < -1e-12) return false;
   // The velocity must still level out under its limit: ramping a > 0 out costs
   // a^2 / (2 J), J as it is at that limit; and it must not peak above it inside
   // this cycle (a crossing 0).
-  const double rise = next.a > 0 ? next.a * next.a / (2 * tail(sample(next.s), lim.v).j) : 0;
+  const double rise = next.a > 0 ? next.a * next.a / (2 * tail(sample(next.q), lim.v).j) : 0;
   if (next.v + rise > lim.v * (1 + 1e-9)) return false;
   if (peak > lim.v * (1 + 1e-9)) return false;
   // A cycle of travel to spare: braking then fits in whole cycles, and the exact
   // landing has room (a stop right at the boundary has only the one solution).
-  return stop_position(next.s, next.v, next.a) <= 1.0 - next.v * cycle_;
+  return stop_position(next.q, next.v, next.a) <= 1.0 - next.v * cycle_;
 }
 
 bool SafeBrakePlanner::plan_landing(int first, int last) {
@@ -260,11 +258,11 @@ bool SafeBrakePlanner::plan_landing(int first, int last) {
     bool ok = true;
     for (int k = 0; k < n && ok; ++k) {
       const double peak = peak_velocity(x, u(k), t);
-      ok = std::abs(u(k)) <= at(x.s, peak).j * (1 + 1e-6);
+      ok = std::abs(u(k)) <= at(x.q, peak).j * (1 + 1e-6);
       x = advance(x, u(k), t);
-      const PathLimits end = at(x.s, peak);
+      const PathLimits end = at(x.q, peak);
       ok = ok && x.v >= -1e-9 && peak <= end.v * (1 + 1e-6) && x.a <= end.a_pos * (1 + 1e-6) &&
-           x.a >= -end.a_neg * (1 + 1e-6) && x.s <= 1 + 1e-9;
+           x.a >= -end.a_neg * (1 + 1e-6) && x.q <= 1 + 1e-9;
     }
     if (!ok) continue;
     for (int k = 0; k < n; ++k) landing_[k] = u(k);
@@ -277,7 +275,7 @@ bool SafeBrakePlanner::plan_landing(int first, int last) {
 
 void SafeBrakePlanner::emit(double jerk, OutputParameter* out) {
   const PathState next = advance({s_, v_, a_}, jerk, cycle_);
-  s_ = next.s;
+  s_ = next.q;
   v_ = next.v;
   a_ = next.a;
   for (int i = 0; i < kAxes; ++i) {
@@ -334,7 +332,7 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     // to cycle (a chatter of +-half the jerk limit for nothing): there, level the
     // acceleration out instead and cruise. Braking, when it binds, asks for less.
     const PathState next = advance({s_, v_, a_}, jerk, cycle_);
-    if (next.v >= (1 - kCruiseBand) * at(next.s, next.v).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
+    if (next.v >= (1 - kCruiseBand) * at(next.q, next.v).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
   }
   out->iterations = iterations;
   // Held back by the limits ahead (the full jerk was not viable): once braking

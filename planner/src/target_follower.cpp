@@ -1,5 +1,7 @@
 #include "twin/planner/target_follower.hpp"
 
+#include "constant_jerk.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -12,12 +14,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxLanding = 64;
 
-struct Axis1 {
-  double q, v, a;
-};
-Axis1 advance(const Axis1& x, double jerk, double t) {
-  return {x.q + x.v * t + x.a * t * t / 2 + jerk * t * t * t / 6, x.v + x.a * t + jerk * t * t / 2, x.a + jerk * t};
-}
+using Axis1 = detail::JerkState;
+using detail::advance;
 
 // Braking against + motion at jerk j and deceleration limit a_brake: the
 // deceleration is built up at full jerk, held, and ramped out so that the
