@@ -19,7 +19,8 @@ import json; s = json.load(open('$dir/$stream.json'))
 assert s['settled'] and s['stops'] == 0 and s['max_limit_ratio'] < 1, s
 assert s['final_error'] < 1e-3, s
 for a in s['axes']:
-    assert 0 < a['settle_bound_s'] <= a['settle_command_s'] + 1e-9 <= a['settle_measured_s'] + 1e-9, a
+    # Settling is read at the 4 ms cycles, the bound in continuous time: a cycle's leeway.
+    assert 0 < a['settle_bound_s'] <= a['settle_command_s'] + 0.004 and a['settle_command_s'] <= a['settle_measured_s'] + 1e-9, a
     assert a['settle_command_s'] < 1.5 * a['settle_bound_s'] + 0.05, a
     assert a['command_error_rms'] <= a['command_error_max'], a"
   # The trace's target column is the stream's at each row: it moves.

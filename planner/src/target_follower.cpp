@@ -169,6 +169,7 @@ Result TargetFollower::begin(const InputParameter& input) {
   if (!any) return Result::kInvalidInput;
   begun_ = true;
   limits_known_ = false;
+  have_last_target_ = false;
   fast_ = {};
   landing_cycles_ = search_cycles_ = 0;
   return Result::kWorking;
@@ -220,7 +221,8 @@ Result TargetFollower::read_limits(const State& state, BoundsSource& bounds) {
   return Result::kWorking;
 }
 
-bool TargetFollower::landing_jerk(int axis, const AxisState& x0, double target, double* jerk) const {
+bool TargetFollower::landing_jerk(int axis, const AxisState& x0, double target, double target_velocity,
+                                  double* jerk) const {
   const AxisPlanLimits& l = limits_[axis];
   const double dt = cycle_, lo = options_.lower[axis], hi = options_.upper[axis];
   double duration = 0;
@@ -228,17 +230,24 @@ bool TargetFollower::landing_jerk(int axis, const AxisState& x0, double target, 
     highest_stop(x0.q, x0.v, x0.a, l, &duration);
   else
     lowest_stop(x0.q, x0.v, x0.a, l, &duration);
+  // Around the braking manoeuvre's length; on a moving target as long as it may
+  // be: catching up takes longer than stopping.
   const int braking = static_cast<int>(std::ceil(duration / dt - 1e-9));
   if (braking > options_.max_landing_cycles) return false;
-  const int first = std::max(1, braking - 1), last = std::min(options_.max_landing_cycles, braking + options_.landing_window);
+  const int first = std::max(1, braking - 1);
+  const int last = target_velocity != 0 ? options_.max_landing_cycles
+                                        : std::min(options_.max_landing_cycles, braking + options_.landing_window);
   std::array<double, kMaxLanding> jerks{};
   std::array<bool, kMaxLanding> clamped{};
   for (int n = first; n <= last; ++n) {
     // The end state is linear in the jerks: residual = sum_k c_k j_k, with time
     // in cycles so that the 3x3 normal equations stay well scaled.
     const double T = n * dt;
-    const Eigen::Vector3d residual((target - (x0.q + x0.v * T + x0.a * T * T / 2)) / (dt * dt * dt),
-                                   -(x0.v + x0.a * T) / (dt * dt), -x0.a / dt);
+    // input.target is the target of the next command, the first of the n: the
+    // last one is due n - 1 cycles after it.
+    const double target_then = target + target_velocity * (T - dt);
+    const Eigen::Vector3d residual((target_then - (x0.q + x0.v * T + x0.a * T * T / 2)) / (dt * dt * dt),
+                                   (target_velocity - (x0.v + x0.a * T)) / (dt * dt), -x0.a / dt);
     auto column = [n](int k) {
       const double m = n - 1 - k;
       return Eigen::Vector3d(1.0 / 6 + m / 2 + m * m / 2, 0.5 + m, 1.0);
@@ -273,6 +282,9 @@ bool TargetFollower::landing_jerk(int axis, const AxisState& x0, double target, 
       within = v_low >= -l.v && v_high <= l.v && x.a <= l.a_pos * (1 + 1e-9) && x.a >= -l.a_neg * (1 + 1e-9) &&
                x.q >= lo && x.q <= hi;
     }
+    // Moving on at the target's speed, the axis must still be able to stop inside
+    // the software limits.
+    within = within && highest_stop(x.q, x.v, x.a, l) <= hi && lowest_stop(x.q, x.v, x.a, l) >= lo;
     if (!within || !std::isfinite(jerks[0])) continue;
     *jerk = jerks[0];
     return true;
@@ -286,10 +298,20 @@ double TargetFollower::search_jerk(int axis, const AxisState& x, double target) 
                      options_.upper[axis] - clear, options_.search_steps);
 }
 
-double TargetFollower::choose_jerk(int axis, const AxisState& x, double target, bool* landed) const {
+double TargetFollower::choose_jerk(int axis, const AxisState& x, double target, double target_velocity,
+                                   bool* landed) const {
   double jerk = 0;
-  *landed = landing_jerk(axis, x, target, &jerk);
-  return *landed ? jerk : search_jerk(axis, x, target);
+  *landed = landing_jerk(axis, x, target, target_velocity, &jerk);
+  if (*landed) return jerk;
+  // Too far to land: head for where the target will be once the axis could
+  // stop, not where it is (else it trails a moving target by a braking distance).
+  double braking = 0;
+  const AxisPlanLimits& l = limits_[axis];
+  if (x.v + x.a * std::abs(x.a) / (2 * l.j) >= 0) highest_stop(x.q, x.v, x.a, l, &braking);
+  else lowest_stop(x.q, x.v, x.a, l, &braking);
+  const double ahead = std::clamp(target + target_velocity * braking, options_.lower[axis] + options_.clearance,
+                                  options_.upper[axis] - options_.clearance);
+  return search_jerk(axis, x, ahead);
 }
 
 Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
@@ -310,8 +332,11 @@ Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, O
     }
     const double target =
         std::clamp(input.target[i], options_.lower[i] + options_.clearance, options_.upper[i] - options_.clearance);
+    double target_velocity = have_last_target_ ? (target - last_target_[i]) / cycle_ : 0;
+    if (std::abs(target_velocity) > limits_[i].v) target_velocity = 0;  // a jump: faster than the axis may go
+    last_target_[i] = target;
     bool landed = false;
-    const double jerk = choose_jerk(i, x, target, &landed);
+    const double jerk = choose_jerk(i, x, target, target_velocity, &landed);
     landed_axes += landed;
     const Axis1 next = advance({x.q, x.v, x.a}, jerk, cycle_);
     out->next[i] = {next.q, next.v, next.a, jerk};
@@ -321,6 +346,7 @@ Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, O
     else
       all_there = false;
   }
+  have_last_target_ = true;
   (landed_axes > 0 ? landing_cycles_ : search_cycles_) += 1;
   out->iterations = options_.search_steps;
   out->cost = 0;

@@ -185,6 +185,29 @@ TEST(TargetFollower, FollowsASineAndStopsWithIt) {
   EXPECT_LT(settle, 1.25 * bound + 0.02);
 }
 
+// A target moving at constant speed is landed on where it will be, at its
+// speed: once caught up, the axis moves with it, without the lag of stopping on
+// each cycle's target.
+TEST(TargetFollower, TracksARampWithoutLagOnceCaughtUp) {
+  PoseLimiter truth(2.0, 5.0, 40.0, 1.0, 0.0);
+  TargetFollower planner(wide_options(0.975));
+  LimiterBounds bounds(truth);
+  InputParameter in;
+  in.active[0] = true;
+  in.target[0] = 1.0;
+  ASSERT_EQ(planner.begin(in, bounds), Result::kWorking);
+  OutputParameter out;
+  double worst_late = 0;
+  for (int k = 0; k < 750; ++k) {  // 3 s at 0.3 rad/s
+    in.target[0] = 0.3 * (k + 1) * kDt;
+    ASSERT_EQ(planner.step(in, bounds, &out), Result::kWorking);
+    in.current = out.next;
+    if (k >= 500) worst_late = std::max(worst_late, std::abs(out.next[0].q - in.target[0]));
+  }
+  std::printf("[ measured ] ramp at 0.3 rad/s: largest error after 2 s %.2e rad\n", worst_late);
+  EXPECT_LT(worst_late, 1e-6);
+}
+
 TEST(TargetFollower, StepsAllocateNothingOnceBegun) {
   PoseLimiter truth(2.0, 5.0, 40.0, 0.7, 0.3);
   LimiterBounds bounds(truth);

@@ -14,8 +14,12 @@
 //   the hardest braking jerk: it brakes, turns, and comes back.
 // - Near the target it lands exactly: the least-norm jerks of the next n cycles
 //   (n around the braking manoeuvre's length) that end on the target at rest,
-//   within every limit, solved again each cycle, so a target that keeps moving is
-//   followed by a landing that keeps moving.
+//   within every limit, solved again each cycle. A target that moves is landed on
+//   where it will be, at its speed (the difference of the last two targets; a
+//   change faster than the velocity limit is a jump, not a speed), so a
+//   target that keeps moving is tracked without the lag of stopping on it; too
+//   far to land, the greedy jerk heads for where the target will be once the
+//   axis could stop.
 // - The limits come from the bounds source (the learned envelope) at the current
 //   pose and at the pose the axis would stop at, the smaller of the two, read at
 //   the velocity limit (a drive's budget falls with speed: the reading at full
@@ -85,15 +89,18 @@ class TargetFollower final : public Planner {
 
  private:
   Result read_limits(const State& state, BoundsSource& bounds);
-  double choose_jerk(int axis, const AxisState& x, double target, bool* landed) const;
+  // target_velocity: how fast the target moves (SI), 0 for a target that jumps.
+  double choose_jerk(int axis, const AxisState& x, double target, double target_velocity, bool* landed) const;
   double search_jerk(int axis, const AxisState& x, double target) const;
-  bool landing_jerk(int axis, const AxisState& x, double target, double* jerk) const;
+  bool landing_jerk(int axis, const AxisState& x, double target, double target_velocity, double* jerk) const;
 
   FollowerOptions options_;
   double cycle_ = 0.004;
   std::array<bool, kAxes> moving_{};
   JointVector fast_{};                        // the velocity limits read at the start (SI)
   std::array<AxisPlanLimits, kAxes> limits_{};
+  JointVector last_target_{};                 // the last cycle's (clamped) target
+  bool have_last_target_ = false;
   bool begun_ = false, limits_known_ = false;
   long landing_cycles_ = 0, search_cycles_ = 0;
 };
