@@ -198,7 +198,7 @@ bool SafeBrakePlanner::viable(double s, double v, double a, double jerk) const {
   // The velocity must still level out under its limit: ramping a > 0 out costs
   // a^2 / (2 J), J as it is at that limit; and it must not peak above it inside
   // this cycle (a crossing 0).
-  const double rise = next.a > 0 ? next.a * next.a / (2 * tail(sample(next.q), lim.v).j) : 0;
+  const double rise = next.a > 0 ? next.a * next.a / (2 * levelling_jerk(next.q, lim.v)) : 0;
   if (next.v + rise > lim.v * (1 + 1e-9)) return false;
   if (peak > lim.v * (1 + 1e-9)) return false;
   // A cycle of travel to spare: braking then fits in whole cycles, and the exact
@@ -294,7 +294,24 @@ Result SafeBrakePlanner::land(OutputParameter* out) {
   return Result::kFinished;
 }
 
+double SafeBrakePlanner::jerk_bound() const {
+  // The jerk at the largest speed this cycle can reach.
+  const double rest_j = at(s_, 0).j;
+  return at(s_, v_ + std::max(0.0, a_) * cycle_ + rest_j * cycle_ * cycle_ / 2).j;
+}
+
 Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
+  return step(input, bounds, nullptr, out, nullptr);
+}
+
+Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds, double proposed, OutputParameter* out,
+                              bool* taken) {
+  return step(input, bounds, &proposed, out, taken);
+}
+
+Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds, const double* proposed,
+                              OutputParameter* out, bool* taken) {
+  if (taken) *taken = true;
   out->iterations = 0;
   out->cost = 0;
   if (finished_) {
@@ -309,10 +326,8 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     }
   }
   if (landing_cycles_ > 0) return land(out);
-  // The jerk at the largest speed this cycle can reach.
-  const double rest_j = at(s_, 0).j;
-  const PathLimits lim = at(s_, v_ + std::max(0.0, a_) * cycle_ + rest_j * cycle_ * cycle_ / 2);
-  double lo = -lim.j, hi = lim.j;
+  const double big_j = jerk_bound();
+  double lo = -big_j, hi = big_j;
   int iterations = 1;
   double jerk;
   const bool free_run = viable(s_, v_, a_, hi);
@@ -332,7 +347,7 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     // to cycle (a chatter of +-half the jerk limit for nothing): there, level the
     // acceleration out instead and cruise. Braking, when it binds, asks for less.
     const PathState next = advance({s_, v_, a_}, jerk, cycle_);
-    if (next.v >= (1 - kCruiseBand) * at(next.q, next.v).v) jerk = std::clamp(-a_ / cycle_, -lim.j, jerk);
+    if (next.v >= (1 - kCruiseBand) * at(next.q, next.v).v) jerk = std::clamp(-a_ / cycle_, -big_j, jerk);
   }
   out->iterations = iterations;
   // Held back by the limits ahead (the full jerk was not viable): once braking
@@ -343,6 +358,11 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
     if (cycles <= options_.max_landing_cycles &&
         plan_landing(cycles - 1, std::min(options_.max_landing_cycles, cycles + 8)))
       return land(out);
+  }
+  if (proposed) {
+    const bool ok = std::abs(*proposed) <= big_j && viable(s_, v_, a_, *proposed);  // false for NaN
+    if (ok) jerk = *proposed;
+    if (taken) *taken = ok;
   }
   emit(jerk, out);
   return Result::kWorking;

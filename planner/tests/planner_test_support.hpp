@@ -63,4 +63,46 @@ struct WorstRatios {
   }
 };
 
+// A motion driven by `planner` against `truth` to its end (or 20000 cycles): the
+// monitor's worst ratios, the error at the end, and the commanded jerk's RMS
+// (over the moving axes, as the planner states it).
+struct Outcome {
+  Result result = Result::kWorking;
+  int cycles = 0;
+  double final_error = 0, worst_v = 0, worst_a = 0, worst_j = 0;  // worst ratio to the true limit
+  double jerk_rms = 0;
+};
+
+inline Outcome drive(Planner& planner, const JointVector& start, const JointVector& target, limiter::Limiter& truth) {
+  InputParameter in;
+  in.start = start;
+  in.target = target;
+  for (int i = 0; i < kAxes; ++i) {
+    in.active[i] = start[i] != target[i];
+    in.current[i].q = start[i];
+    in.max_velocity[i] = 3;
+  }
+  LimiterBounds bounds(truth);
+  Outcome o;
+  if (planner.begin(in) != Result::kWorking) return o;
+  OutputParameter out;
+  std::vector<JointVector> q = {start, start, start};
+  double jerk_sum = 0;
+  while (o.cycles < 20000) {
+    o.result = planner.step(in, bounds, &out);
+    ++o.cycles;
+    JointVector now;
+    for (int i = 0; i < kAxes; ++i) now[i] = out.next[i].q, jerk_sum += out.next[i].j * out.next[i].j;
+    q.push_back(now);
+    in.current = out.next;
+    WorstRatios worst;
+    worst.judge(q, in.cycle, truth);
+    o.worst_v = std::max(o.worst_v, worst.v), o.worst_a = std::max(o.worst_a, worst.a), o.worst_j = std::max(o.worst_j, worst.j);
+    if (o.result != Result::kWorking) break;
+  }
+  for (int i = 0; i < kAxes; ++i) o.final_error = std::max(o.final_error, std::abs(out.next[i].q - target[i]));
+  o.jerk_rms = std::sqrt(jerk_sum / std::max(1, o.cycles));
+  return o;
+}
+
 }  // namespace twin::planner

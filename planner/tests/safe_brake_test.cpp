@@ -17,42 +17,10 @@
 namespace twin::planner {
 namespace {
 
-struct Outcome {
-  Result result = Result::kWorking;
-  int cycles = 0;
-  double final_error = 0, worst_v = 0, worst_a = 0, worst_j = 0;  // worst ratio to the true limit
-};
-
 Outcome drive(const JointVector& start, const JointVector& target, limiter::Limiter& truth,
               const SafeBrakeOptions& options = {}) {
   SafeBrakePlanner planner(options);
-  InputParameter in;
-  in.start = start;
-  in.target = target;
-  for (int i = 0; i < kAxes; ++i) {
-    in.active[i] = start[i] != target[i];
-    in.current[i].q = start[i];
-    in.max_velocity[i] = 3;
-  }
-  LimiterBounds bounds(truth);
-  Outcome o;
-  EXPECT_EQ(planner.begin(in), Result::kWorking);
-  OutputParameter out;
-  std::vector<JointVector> q = {start, start, start};
-  while (o.cycles < 20000) {
-    o.result = planner.step(in, bounds, &out);
-    ++o.cycles;
-    JointVector now;
-    for (int i = 0; i < kAxes; ++i) now[i] = out.next[i].q;
-    q.push_back(now);
-    in.current = out.next;
-    WorstRatios worst;
-    worst.judge(q, in.cycle, truth);
-    o.worst_v = std::max(o.worst_v, worst.v), o.worst_a = std::max(o.worst_a, worst.a), o.worst_j = std::max(o.worst_j, worst.j);
-    if (o.result != Result::kWorking) break;
-  }
-  for (int i = 0; i < kAxes; ++i) o.final_error = std::max(o.final_error, std::abs(out.next[i].q - target[i]));
-  return o;
+  return drive(planner, start, target, truth);
 }
 
 // Minimum time of a rest-to-rest motion of distance d under constant limits

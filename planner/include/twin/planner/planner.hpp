@@ -88,6 +88,7 @@ struct OutputParameter {
   State next{};          // the commanded state at cycle k + 1
   int iterations = 0;    // solver iterations (or search steps) this cycle
   double cost = 0;       // the objective at the solution, where there is one
+  bool fell_back = false;  // a planner with a fallback (ceres-horizon) took it this cycle
 };
 
 enum class Result {

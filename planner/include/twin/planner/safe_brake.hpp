@@ -69,12 +69,36 @@ class SafeBrakePlanner final : public Planner {
   Result begin(const InputParameter& input, BoundsSource& bounds) override;
   Result step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) override;
 
- private:
+  // What a planner built on top of safe-brake (ceres-horizon) asks, so that the two
+  // keep one braking model and one viability test.
+  // One cycle that applies `proposed` (a path jerk) if it is viable, else safe-brake's
+  // own jerk; *taken says which. The exact landing, once it begins, overrides
+  // both and counts as taken.
+  Result step(const InputParameter& input, BoundsSource& bounds, double proposed, OutputParameter* out, bool* taken);
   struct PathLimits {
     double v, a_pos, a_neg, j;  // of the path parameter s, per s^n
   };
+  struct PathPoint {
+    double s, v, a;
+  };
+  PathPoint path_state() const { return {s_, v_, a_}; }
+  // Landing or finished: its own jerks alone from here on.
+  bool landing() const { return landing_cycles_ > 0 || finished_; }
+  bool limits_read() const { return limits_read_; }
   // At path position s and path speed v (between the two readings).
   PathLimits at(double s, double v) const;
+  // Where braking from (s, v, a) comes to rest, and after how many cycles.
+  double stop_position(double s, double v, double a, int* cycles = nullptr) const;
+  // Whether the state one cycle of `jerk` after (s, v, a) keeps the braking manoeuvre.
+  bool viable(double s, double v, double a, double jerk) const;
+  // The largest |path jerk| for the next cycle (at the largest speed it can reach).
+  double jerk_bound() const;
+  // The jerk that levels out an acceleration under the velocity limit v_limit, from s on.
+  double levelling_jerk(double s, double v_limit) const { return tail(sample(s), v_limit).j; }
+
+ private:
+  Result step(const InputParameter& input, BoundsSource& bounds, const double* proposed, OutputParameter* out,
+              bool* taken);
   // The weakest limits from sample k to the end, at path speed v.
   PathLimits tail(size_t k, double v) const;
   PathLimits between(const PathLimits& rest, const PathLimits& fast, double v) const;
@@ -84,9 +108,6 @@ class SafeBrakePlanner final : public Planner {
   // The braking manoeuvre: the deceleration built up to its limit at full jerk,
   // then ramped out so that the velocity reaches 0 with it.
   double braking_jerk(double s, double v, double a) const;
-  // Where braking from (s, v, a) comes to rest, and after how many cycles.
-  double stop_position(double s, double v, double a, int* cycles = nullptr) const;
-  bool viable(double s, double v, double a, double jerk) const;
   // Fills landing_ for the smallest feasible n in [first, last]; false if none fits.
   bool plan_landing(int first, int last);
   void emit(double jerk, OutputParameter* out);

@@ -1,0 +1,227 @@
+#include "twin/planner/ceres_horizon.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "constant_jerk.hpp"
+
+namespace twin::planner {
+namespace {
+
+constexpr int kPerStep = 6;  // progress, jerk, acceleration, levelling out, v >= 0, braking
+
+double hinge(double x) { return x > 0 ? x : 0; }
+
+}  // namespace
+
+bool CeresHorizonOptions::IsValid(std::string* why) const {
+  std::string sb;
+  // No iteration at all would propose the warm start again and again: at rest,
+  // a jerk of 0 is viable for ever.
+  const char* problem = horizon < 1 || horizon > 200                          ? "horizon: expected 1..200"
+                        : !(jerk_weight >= 0 && std::isfinite(jerk_weight))   ? "jerk_weight: expected >= 0"
+                        : max_iterations < 1                                  ? "max_iterations: expected >= 1"
+                        : !(constraint_margin >= 0 && constraint_margin < 0.5) ? "constraint_margin: expected 0..0.5"
+                        : !(penalty_weight >= 0 && std::isfinite(penalty_weight)) ? "penalty_weight: expected >= 0"
+                        : !safe_brake.IsValid(&sb)                             ? "safe_brake: "
+                                                                               : nullptr;
+  if (problem && why) *why = std::string(problem) + sb;
+  return problem == nullptr;
+}
+
+// The horizon's state and the one cost function over all its jerks: every state
+// is linear in the jerks, so the Jacobian is written out (no autodiff, nothing
+// allocated in Evaluate).
+struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
+  Problem(const CeresHorizonOptions& o, const SafeBrakePlanner& sb)
+      : n(o.horizon), options(o), safe_brake(sb), u(n, 0.0), effect(n), v_lim(n), a_pos(n), a_neg(n), j_lim(n), j_level(n),
+        s(n), v(n), a(n), problem(ProblemOptions()) {
+    set_num_residuals(kPerStep * n);
+    mutable_parameter_block_sizes()->push_back(n);
+    problem.AddResidualBlock(this, nullptr, u.data());
+    // Ceres allocates a block's bounds on first use: here, not on the 4 ms path.
+    for (int k = 0; k < n; ++k) {
+      problem.SetParameterLowerBound(u.data(), k, -1);
+      problem.SetParameterUpperBound(u.data(), k, 1);
+    }
+    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.max_num_iterations = o.max_iterations;
+    solver.logging_type = ceres::SILENT;
+    solver.minimizer_progress_to_stdout = false;
+    solver.num_threads = 1;
+    solver.function_tolerance = 1e-8;
+    solver.parameter_tolerance = 1e-10;
+  }
+  static ceres::Problem::Options ProblemOptions() {
+    ceres::Problem::Options p;
+    p.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // it is this object
+    return p;
+  }
+
+  void set_cycle(double t) {
+    dt = t;
+    // effect[m]: the state m cycles after a unit jerk held for one cycle.
+    detail::JerkState x = detail::advance({0, 0, 0}, 1, dt);
+    for (int m = 0; m < n; ++m) {
+      effect[m] = {x.q, x.v, x.a};
+      x = detail::advance(x, 0, dt);
+    }
+  }
+
+  // From the path state, under jerks u: the states after each cycle.
+  void roll_out(const double* jerks) const {
+    detail::JerkState x{x0.s, x0.v, x0.a};
+    for (int k = 0; k < n; ++k) {
+      x = detail::advance(x, jerks[k], dt);
+      s[k] = x.q, v[k] = x.v, a[k] = x.a;
+    }
+  }
+
+  // Braking's overshoot past "a cycle's travel before the target", in cycles of
+  // travel at the limit (<= 0: viable), kept back by the margin.
+  double terminal(int k, double s_n, double v_n, double a_n) const {
+    const double cycle_travel = v_lim[k] * dt;
+    return (safe_brake.stop_position(s_n, v_n, a_n) - (1.0 - v_n * dt)) / cycle_travel + options.constraint_margin;
+  }
+
+  bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {
+    const double* jerks = parameters[0];
+    roll_out(jerks);
+    const double m = 1 - options.constraint_margin, w = options.penalty_weight, wj = std::sqrt(options.jerk_weight);
+    double* jac = jacobians ? jacobians[0] : nullptr;
+    if (jac) std::fill(jac, jac + num_residuals() * n, 0.0);
+    // Row `row` gets d/du_i of (cs s_k + cv v_k + ca a_k) for i <= k.
+    const auto chain = [&](int row, int k, double cs, double cv, double ca) {
+      if (!jac) return;
+      for (int i = 0; i <= k; ++i) {
+        const std::array<double, 3>& e = effect[k - i];
+        jac[row * n + i] = cs * e[0] + cv * e[1] + ca * e[2];
+      }
+    };
+    for (int k = 0; k < n; ++k) {
+      double* rk = r + kPerStep * k;
+      const int row = kPerStep * k;
+      // Towards the limit the penalty starts at: the two never pull against each other.
+      rk[0] = (v[k] - m * v_lim[k]) / v_lim[k];
+      chain(row, k, 0, 1 / v_lim[k], 0);
+      rk[1] = wj * jerks[k] / j_lim[k];
+      if (jac) jac[(row + 1) * n + k] = wj / j_lim[k];
+      const double over = a[k] - m * a_pos[k], under = -a[k] - m * a_neg[k];
+      rk[2] = w * (hinge(over) / a_pos[k] + hinge(under) / a_neg[k]);
+      chain(row + 2, k, 0, 0, w * ((over > 0 ? 1 / a_pos[k] : 0) - (under > 0 ? 1 / a_neg[k] : 0)));
+      const double rise = a[k] > 0 ? a[k] * a[k] / (2 * j_level[k]) : 0;
+      const double level = v[k] + rise - m * v_lim[k];
+      rk[3] = w * hinge(level) / v_lim[k];
+      if (level > 0) chain(row + 3, k, 0, w / v_lim[k], w * (a[k] > 0 ? a[k] / j_level[k] : 0) / v_lim[k]);
+      rk[4] = w * hinge(-v[k]) / v_lim[k];
+      if (v[k] < 0) chain(row + 4, k, 0, -w / v_lim[k], 0);
+      // Braking stays available after every step, not only at the end: a
+      // penalty met at the end alone may still be broken on the way, by as much
+      // as it lets the horizon cheat the limits.
+      const double g = terminal(k, s[k], v[k], a[k]);
+      rk[5] = w * hinge(g);
+      if (jac && g > 0) {
+        // The stop moves with s one for one (the limits' steps between samples
+        // aside); its slopes in v and a by differences.
+        const double hv = 1e-6 * v_lim[k] + 1e-9, ha = 1e-6 * a_pos[k] + 1e-9;
+        const double gv = (terminal(k, s[k], v[k] + hv, a[k]) - g) / hv;
+        const double ga = (terminal(k, s[k], v[k], a[k] + ha) - g) / ha;
+        chain(row + 5, k, w / (v_lim[k] * dt), w * gv, w * ga);
+      }
+    }
+    return true;
+  }
+
+  const int n;
+  const CeresHorizonOptions& options;
+  const SafeBrakePlanner& safe_brake;
+  double dt = 0.004;
+  SafeBrakePlanner::PathPoint x0{0, 0, 0};
+  std::vector<double> u;  // the parameter block: the horizon's jerks
+  std::vector<std::array<double, 3>> effect;
+  std::vector<double> v_lim, a_pos, a_neg, j_lim, j_level;  // along the predicted horizon
+  mutable std::vector<double> s, v, a;
+  ceres::Problem problem;
+  ceres::Solver::Options solver;
+  ceres::Solver::Summary summary;
+};
+
+CeresHorizonPlanner::CeresHorizonPlanner(const CeresHorizonOptions& options)
+    : options_(options), safe_brake_(options.safe_brake) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("ceres-horizon planner: " + why);
+  problem_ = std::make_unique<Problem>(options_, safe_brake_);
+}
+
+CeresHorizonPlanner::~CeresHorizonPlanner() = default;
+
+Result CeresHorizonPlanner::begin(const InputParameter& input) {
+  const Result r = safe_brake_.begin(input);
+  problem_->set_cycle(input.cycle);
+  std::fill(problem_->u.begin(), problem_->u.end(), 0.0);
+  solves_ = fallbacks_ = iterations_ = 0;
+  return r;
+}
+
+Result CeresHorizonPlanner::begin(const InputParameter& input, BoundsSource& bounds) {
+  const Result r = begin(input);
+  if (r != Result::kWorking) return r;
+  return safe_brake_.begin(input, bounds);
+}
+
+void CeresHorizonPlanner::predict() {
+  Problem& p = *problem_;
+  p.x0 = safe_brake_.path_state();
+  p.roll_out(p.u.data());
+  const double m = 1 - options_.constraint_margin;
+  double s = p.x0.s, v = p.x0.v;
+  for (int k = 0; k < p.n; ++k) {
+    // Jerk at the larger speed of the cycle, the rest at its end.
+    const SafeBrakePlanner::PathLimits at_end = safe_brake_.at(p.s[k], std::max(0.0, p.v[k]));
+    const double peak = std::max({0.0, v, p.v[k]}) + 0.5 * std::abs(p.a[k]) * p.dt;
+    // The first step's as safe-brake bounds it (its test is the one that counts).
+    const double j = k == 0 ? safe_brake_.jerk_bound()
+                            : std::min(safe_brake_.at(s, peak).j, safe_brake_.at(p.s[k], peak).j);
+    p.v_lim[k] = at_end.v, p.a_pos[k] = at_end.a_pos, p.a_neg[k] = at_end.a_neg, p.j_lim[k] = j;
+    p.j_level[k] = safe_brake_.levelling_jerk(p.s[k], at_end.v);
+    p.problem.SetParameterLowerBound(p.u.data(), k, -m * j);
+    p.problem.SetParameterUpperBound(p.u.data(), k, m * j);
+    p.u[k] = std::clamp(p.u[k], -m * j, m * j);
+    s = p.s[k], v = p.v[k];
+  }
+}
+
+Result CeresHorizonPlanner::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
+  if (!safe_brake_.limits_read() || safe_brake_.landing()) {
+    const Result r = safe_brake_.step(input, bounds, out);
+    out->iterations = 0;
+    out->fell_back = false;
+    return r;
+  }
+  Problem& p = *problem_;
+  predict();
+  ceres::Solve(p.solver, &p.problem, &p.summary);
+  ++solves_;
+  const int iterations = p.summary.num_successful_steps + p.summary.num_unsuccessful_steps;
+  iterations_ += iterations;
+  const bool solved = p.summary.termination_type != ceres::FAILURE && p.summary.IsSolutionUsable();
+  const double proposal = solved ? p.u[0] : std::numeric_limits<double>::quiet_NaN();
+  bool taken = false;
+  const Result r = safe_brake_.step(input, bounds, proposal, out, &taken);
+  if (!taken) ++fallbacks_;
+  // The warm start: the solution a cycle on.
+  std::rotate(p.u.begin(), p.u.begin() + 1, p.u.end());
+  p.u[p.n - 1] = p.n > 1 ? p.u[p.n - 2] : 0;
+  out->iterations = iterations;
+  out->fell_back = !taken;
+  out->cost = solved ? p.summary.final_cost : 0;
+  return r;
+}
+
+}  // namespace twin::planner
