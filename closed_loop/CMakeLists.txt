@@ -11,7 +11,7 @@ find_package(Threads REQUIRED)
 add_library(twin_sensor_client src/streaming_planner.cpp src/sensor_client.cpp)
 target_include_directories(twin_sensor_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(twin_sensor_client PUBLIC twin_planner twin_thesis_planners twin_limiter twin_rsi
+target_link_libraries(twin_sensor_client PUBLIC twin_planner twin_thesis_planners twin_ceres_horizon twin_limiter twin_rsi
   nlohmann_json::nlohmann_json)
 twin_install(twin_sensor_client sensor_client rsi NO_HEADERS)
 install(FILES include/twin/closed_loop/closed_loop.hpp include/twin/closed_loop/sensor_client.hpp

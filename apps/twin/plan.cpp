@@ -12,7 +12,7 @@ namespace twin::app {
 
 void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) {
   add_mode_option(cmd, "--planner", &spec->planner, [](const std::string& t) { return parse_planner(t); },
-                  "safe-brake (ours), thesis-one-step or thesis-horizon")
+                  "safe-brake (ours), ceres-horizon, thesis-one-step or thesis-horizon")
       ->default_str(to_string(spec->planner));
   add_mode_option(cmd, "--bounds", &spec->bounds, [](const std::string& t) { return parse_bounds(t); },
                   "oracle (the recorded 100 % profile / the reference Limiter), artificial (predicted from the "
@@ -23,6 +23,7 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) 
       ->capture_default_str();
   cmd->add_option("--data", spec->data, "the recordings the models come from (default: the thesis grid in data/)");
   cmd->add_option("--margin", spec->margin, kMarginHelp)->capture_default_str();
+  cmd->add_option("--jerk-weight", spec->jerk_weight, "ceres-horizon: the weight of its jerk penalty (default 0.01)");
   cmd->add_option("--jitter", spec->rsi.monitor_jitter, "relative jitter of the controller's limit monitor")
       ->capture_default_str();
   add_mode_option(cmd, "--truth", &spec->motion.truth, [](const std::string& t) { return sim::parse_truth(t); },

@@ -203,24 +203,31 @@ nlohmann::json learning(const LearningBench& bench, std::FILE* report) {
 
 nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSpec& base,
                        const std::vector<double>& test_payloads, const std::string& streams, std::FILE* report) {
-  std::vector<double> one_axis, seven_axes, following;
-  for (int axis = 0; axis < models::kAxes; ++axis)
-    for (const std::string& pose : sim::pose_names())
-      for (double payload : test_payloads) {
-        ClosedLoopSpec spec = base;
-        spec.motion.joints = {axis};
-        spec.motion.pose = pose;
-        spec.motion.payload_kg = payload;
-        pool_cycles(robot, spec, &one_axis);
-      }
-  for (double payload : {6.0, 76.0, 176.0}) {  // light, the test split's heavy, the heaviest
-    ClosedLoopSpec spec = base;
-    spec.motion.joints = {0, 1, 2, 3, 4, 5, 6};
-    spec.motion.pose = "transp";
-    spec.motion.payload_kg = payload;
-    spec.motion.target_kuka = {0, -100, 90, -90, -60, 90, -3000};
-    pool_cycles(robot, spec, &seven_axes);
-  }
+  // safe-brake, and ceres-horizon beside it on the same motions.
+  const auto streaming = [&](app::PlannerKind kind, std::vector<double>* one_axis, std::vector<double>* seven_axes) {
+    for (int axis = 0; axis < models::kAxes; ++axis)
+      for (const std::string& pose : sim::pose_names())
+        for (double payload : test_payloads) {
+          ClosedLoopSpec spec = base;
+          spec.planner = kind;
+          spec.motion.joints = {axis};
+          spec.motion.pose = pose;
+          spec.motion.payload_kg = payload;
+          pool_cycles(robot, spec, one_axis);
+        }
+    for (double payload : {6.0, 76.0, 176.0}) {  // light, the test split's heavy, the heaviest
+      ClosedLoopSpec spec = base;
+      spec.planner = kind;
+      spec.motion.joints = {0, 1, 2, 3, 4, 5, 6};
+      spec.motion.pose = "transp";
+      spec.motion.payload_kg = payload;
+      spec.motion.target_kuka = {0, -100, 90, -90, -60, 90, -3000};
+      pool_cycles(robot, spec, seven_axes);
+    }
+  };
+  std::vector<double> one_axis, seven_axes, following, horizon_one, horizon_seven;
+  streaming(app::PlannerKind::kSafeBrake, &one_axis, &seven_axes);
+  streaming(app::PlannerKind::kCeresHorizon, &horizon_one, &horizon_seven);
   // follow after the shipped target streams, from the pose they are written for.
   std::vector<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(streams))
@@ -235,18 +242,27 @@ nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSp
     following.insert(following.end(), r.loop.cycle_us.begin(), r.loop.cycle_us.end());
   }
   const Percentiles a = percentiles(one_axis), b = percentiles(seven_axes), c = percentiles(following);
+  const Percentiles d = percentiles(horizon_one), e = percentiles(horizon_seven);
   if (report) {
     std::fprintf(report, "safe-brake cycle incl. bounds, 1 axis (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  one_axis.size(), a.p50, a.p99, a.max);
     std::fprintf(report, "safe-brake cycle incl. bounds, 7 axes (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  seven_axes.size(), b.p50, b.p99, b.max);
+    std::fprintf(report, "ceres-horizon cycle incl. bounds, 1 axis (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                 horizon_one.size(), d.p50, d.p99, d.max);
+    std::fprintf(report, "ceres-horizon cycle incl. bounds, 7 axes (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                 horizon_seven.size(), e.p50, e.p99, e.max);
     std::fprintf(report,
                  "follow cycle incl. bounds, %zu target streams (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  files.size(), following.size(), c.p50, c.p99, c.max);
   }
   return {{"one_axis", {{"cycles", one_axis.size()}, {"p50_us", a.p50}, {"p99_us", a.p99}, {"max_us", a.max}}},
           {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}},
-          {"follow_streams", {{"cycles", following.size()}, {"p50_us", c.p50}, {"p99_us", c.p99}, {"max_us", c.max}}}};
+          {"follow_streams", {{"cycles", following.size()}, {"p50_us", c.p50}, {"p99_us", c.p99}, {"max_us", c.max}}},
+          {"ceres_horizon_one_axis",
+           {{"cycles", horizon_one.size()}, {"p50_us", d.p50}, {"p99_us", d.p99}, {"max_us", d.max}}},
+          {"ceres_horizon_seven_axes",
+           {{"cycles", horizon_seven.size()}, {"p50_us", e.p50}, {"p99_us", e.p99}, {"max_us", e.max}}}};
 }
 
 nlohmann::json rsi(const models::RobotDescription& robot, const ClosedLoopSpec& base,

@@ -66,6 +66,23 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
 // then the brakes hold, and the servo settles, for 100 ms more.
 constexpr int kMaxBrakingCycles = 2000, kHeldCycles = 25;
 
+// The commands' jerk (third differences, as a monitor takes them) over the first
+// `cycles` commands, RMS per axis, the largest: the smoothness planners compete on.
+double command_jerk_rms(const std::vector<JointVector>& commands, const std::vector<int>& axes, int cycles) {
+  const size_t end = std::min(commands.size(), static_cast<size_t>(cycles) + 3);
+  double worst = 0;
+  for (int axis : axes) {
+    double sum = 0;
+    for (size_t k = 3; k < end; ++k) {
+      const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
+                        commands[k - 3][axis]) / (kCycle * kCycle * kCycle);
+      sum += j * j;
+    }
+    if (end > 3) worst = std::max(worst, std::sqrt(sum / (end - 3)) * models::kuka_per_si(axis));
+  }
+  return worst;
+}
+
 TraceAxis trace_axis(int axis, const sim::AxisSetpoint& state, double q_measured, const limiter::Limits& lim,
                      double target) {
   const double u = models::kuka_per_si(axis);
@@ -262,6 +279,8 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
   out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
+  out.jerk_rms = command_jerk_rms(commands, axes, finished_at > 0 ? finished_at : out.cycles);
+  out.fallbacks = plan.fallbacks();
   trace_commands(commands, target, traced, judge, &out);
   trace_braking(braking, target, traced, executed_cycles, judge, &out);
   const Percentiles p = percentiles(cycle_us);

@@ -81,6 +81,8 @@ std::string describe_plan(const app::ClosedLoopSpec& spec, const app::ClosedLoop
                 "  final error %.2e (command %.2e) deg or mm; largest |v|,|a|,|j| over the true limit %.4f (%s)\n",
                 r.final_error, r.final_command_error, r.max_limit_ratio, r.max_limit.c_str());
   text += line;
+  std::snprintf(line, sizeof line, "  command jerk rms %.1f deg or mm/s^3; fallbacks %d\n", r.jerk_rms, r.fallbacks);
+  text += line;
   std::snprintf(line, sizeof line, "  planner step incl. bounds: p50 %.1f us  p99 %.1f us  max %.1f us (%d cycles)\n",
                 r.cycle_us_p50, r.cycle_us_p99, r.cycle_us_max, r.cycles);
   return text + line;
@@ -192,6 +194,8 @@ json closed_loop_json(const ClosedLoopResult& r) {
           {"final_command_error", r.final_command_error},
           {"max_limit_ratio", r.max_limit_ratio},
           {"max_limit", r.max_limit},
+          {"jerk_rms", r.jerk_rms},
+          {"fallbacks", r.fallbacks},
           {"cycles", r.cycles},
           {"cycle_us_p50", r.cycle_us_p50},
           {"cycle_us_p99", r.cycle_us_p99},

@@ -16,6 +16,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
+#include "twin/planner/ceres_horizon.hpp"
 #include "twin/planner/safe_brake.hpp"
 #include "twin/planner/target_follower.hpp"
 #include "twin/planner/thesis_planners.hpp"
@@ -134,12 +135,17 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const
     if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
     return std::make_unique<planner::TargetFollower>(o);
   }
-  if (spec.planner == PlannerKind::kSafeBrake) {
+  if (spec.planner == PlannerKind::kSafeBrake || spec.planner == PlannerKind::kCeresHorizon) {
     planner::SafeBrakeOptions o;
     o.margin = spec.margin;
     std::string why;
     if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
-    return std::make_unique<planner::SafeBrakePlanner>(o);
+    if (spec.planner == PlannerKind::kSafeBrake) return std::make_unique<planner::SafeBrakePlanner>(o);
+    planner::CeresHorizonOptions horizon;
+    horizon.safe_brake = o;
+    if (spec.jerk_weight >= 0) horizon.jerk_weight = spec.jerk_weight;
+    if (!horizon.IsValid(&why)) throw std::invalid_argument("--jerk-weight: " + why);
+    return std::make_unique<planner::CeresHorizonPlanner>(horizon);
   }
   planner::ThesisOptions thesis;
   if (spec.q2 > 0) thesis.q2 = spec.q2;
@@ -154,7 +160,8 @@ namespace {
 constexpr std::pair<PlannerKind, const char*> kPlanners[] = {{PlannerKind::kSafeBrake, "safe-brake"},
                                                              {PlannerKind::kThesisOneStep, "thesis-one-step"},
                                                              {PlannerKind::kThesisHorizon, "thesis-horizon"},
-                                                             {PlannerKind::kFollow, "follow"}};
+                                                             {PlannerKind::kFollow, "follow"},
+                                                             {PlannerKind::kCeresHorizon, "ceres-horizon"}};
 constexpr std::pair<BoundsKind, const char*> kBounds[] = {
     {BoundsKind::kOracle, "oracle"}, {BoundsKind::kArtificial, "artificial"}, {BoundsKind::kReal, "real"}};
 
@@ -320,6 +327,7 @@ planner::Result StreamingPlanner::step(JointVector* command) {
     result_ = p.plan->step(p.in, *p.source, &p.step);
     cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     ++cycles_;
+    fallbacks_ += p.step.fell_back;
     if (result_ == planner::Result::kWorking || result_ == planner::Result::kFinished) {
       p.in.current = p.step.next;
       for (int i = 0; i < kAxes; ++i) command_[i] = p.step.next[i].q;

@@ -36,9 +36,9 @@ struct LearningBench {
 };
 nlohmann::json learning(const LearningBench& bench, std::FILE* report);
 
-// safe-brake's cycle (planner step with its bounds) over whole closed-loop runs,
-// pooled: every single-axis motion of the test split (its payloads from
-// `test_payloads`), and 7-axis motions; and follow's over every target stream
+// safe-brake's and ceres-horizon's cycle (planner step with its bounds) over whole
+// closed-loop runs, pooled: every single-axis motion of the test split (its
+// payloads from `test_payloads`), and 7-axis motions; and follow's over every target stream
 // (*.csv) in the folder `streams`. The models of `base` must be in place.
 nlohmann::json planner(const models::RobotDescription& robot, const app::ClosedLoopSpec& base,
                        const std::vector<double>& test_payloads, const std::string& streams, std::FILE* report);

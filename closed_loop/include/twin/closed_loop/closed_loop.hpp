@@ -27,13 +27,14 @@ nlohmann::json kuka_pose(const models::JointVector& q);
 // Axes by name, "A1,A3,E1" (as --joint takes them).
 std::string axes_list(const std::vector<int>& axes);
 
-// --planner: ours (safe-brake; follow, for a target that moves), or the thesis's
-// one-step and horizon problems.
-enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon, kFollow };
+// --planner: ours (safe-brake; follow, for a target that moves; ceres-horizon,
+// a receding horizon on safe-brake's path), or the thesis's one-step and horizon problems.
+enum class PlannerKind { kSafeBrake, kThesisOneStep, kThesisHorizon, kFollow, kCeresHorizon };
 // Ours ask the Limiter's limits (the learned envelope, or the truth's for
 // --bounds oracle); the thesis's ask the next-sample model, and take a Q2.
 inline bool plans_from_limits(PlannerKind planner) {
-  return planner == PlannerKind::kSafeBrake || planner == PlannerKind::kFollow;
+  return planner == PlannerKind::kSafeBrake || planner == PlannerKind::kFollow ||
+         planner == PlannerKind::kCeresHorizon;
 }
 // --bounds: where the planner's bounds come from (see closed_loop.cpp).
 enum class BoundsKind { kOracle, kArtificial, kReal };
@@ -55,6 +56,7 @@ struct ClosedLoopSpec {
                                          // the planner's and its models', never the truth's
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
   double margin = 0.975;                 // safe-brake: share of the limits planned for
+  double jerk_weight = -1;               // ceres-horizon's (< 0: its default)
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
   int settle_cycles = 50;                // after the last command, before the final error
   // The axes the trace covers, motion.joints among them (empty: motion.joints): a
@@ -96,6 +98,8 @@ struct ClosedLoopResult {
   double final_command_error = 0;        // deg or mm, the last command against the target
   double max_limit_ratio = 0;            // executed |v|, |a|, |j| (command differences) over the true limits
   std::string max_limit;                 // which axis and limit that was
+  double jerk_rms = 0;                   // deg or mm per s^3, the commands' (differences) until the target, largest axis
+  int fallbacks = 0;                     // cycles a planner with a fallback took it (ceres-horizon)
   double cycle_us_p50 = 0, cycle_us_p99 = 0, cycle_us_max = 0;  // planner step incl. bounds
   std::vector<double> cycle_us;          // every cycle's, for pooled percentiles
   int cycles = 0;
@@ -184,6 +188,7 @@ class StreamingPlanner {
   const models::JointVector& target() const { return motion_.target; }
   double ptp_time() const { return motion_.ptp_time; }  // 0 without the twin
   const std::vector<double>& cycle_us() const { return cycle_us_; }
+  int fallbacks() const { return fallbacks_; }  // OutputParameter::fell_back, counted
 
  private:
   struct Parts;
@@ -191,7 +196,7 @@ class StreamingPlanner {
   PlannedMotion motion_;
   models::JointVector command_{};
   planner::Result result_ = planner::Result::kWorking;
-  int cycles_ = 0, finished_at_ = -1;
+  int cycles_ = 0, finished_at_ = -1, fallbacks_ = 0;
   std::vector<double> cycle_us_;
 };
 
