@@ -28,6 +28,7 @@ bool CeresHorizonOptions::IsValid(std::string* why) const {
                         : !(jerk_weight >= 0 && std::isfinite(jerk_weight))   ? "jerk_weight: expected >= 0"
                         : max_iterations < 1                                  ? "max_iterations: expected >= 1"
                         : !(constraint_margin >= 0 && constraint_margin < 0.5) ? "constraint_margin: expected 0..0.5"
+                        : !(braking_margin >= 0 && braking_margin <= 10)     ? "braking_margin: expected 0..10"
                         : !(penalty_weight >= 0 && std::isfinite(penalty_weight)) ? "penalty_weight: expected >= 0"
                         : !safe_brake.IsValid(&sb)                             ? "safe_brake: "
                                                                                : nullptr;
@@ -83,11 +84,12 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
     }
   }
 
-  // Braking's overshoot past "a cycle's travel before the target", in cycles of
-  // travel at the limit (<= 0: viable), kept back by the margin.
+  // Braking's overshoot past "a cycle's travel before the target" (1 +
+  // braking_margin cycles, at the speed it has: a margin that vanishes at rest
+  // cannot hold the motion short of the target), in cycles of travel at the limit.
   double terminal(int k, double s_n, double v_n, double a_n) const {
     const double cycle_travel = v_lim[k] * dt;
-    return (safe_brake.stop_position(s_n, v_n, a_n) - (1.0 - v_n * dt)) / cycle_travel + options.constraint_margin;
+    return (safe_brake.stop_position(s_n, v_n, a_n) - (1.0 - (1 + options.braking_margin) * v_n * dt)) / cycle_travel;
   }
 
   bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {

@@ -352,7 +352,9 @@ Result SafeBrakePlanner::step(const InputParameter& input, BoundsSource& bounds,
   out->iterations = iterations;
   // Held back by the limits ahead (the full jerk was not viable): once braking
   // would end within the longest landing, try to land, around braking's length.
-  if (!free_run) {
+  // A proposer may brake before the limits hold it back (ceres-horizon's
+  // smoother approach): it is offered the landing as soon as one fits.
+  if (!free_run || proposed) {
     int cycles = 0;
     stop_position(s_, v_, a_, &cycles);
     if (cycles <= options_.max_landing_cycles &&
