@@ -51,7 +51,7 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
       problem.SetParameterLowerBound(u.data(), k, -1);
       problem.SetParameterUpperBound(u.data(), k, 1);
     }
-    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     solver.max_num_iterations = o.max_iterations;
     solver.logging_type = ceres::SILENT;
     solver.minimizer_progress_to_stdout = false;

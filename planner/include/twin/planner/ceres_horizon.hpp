@@ -29,7 +29,7 @@
 // every Solve(): it builds its reduced program, evaluator, linear solver and
 // summary anew each time. Measured with the allocation counter
 // (ceres_horizon_test, StepsAllocateNothingOfOursOnceBegun), default options, a
-// two-axis motion: 189 to 1153 allocations a solve, 419 on average (more with
+// two-axis motion: 89 to 1153 allocations a solve, 383 on average (more with
 // more iterations). That is what stands between this planner and a hard
 // real-time cycle.
 #pragma once
