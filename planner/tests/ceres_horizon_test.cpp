@@ -100,10 +100,7 @@ TEST(CeresHorizon, StepsAllocateNothingOfOursOnceBegun) {
   PoseLimiter truth(2.0, 5.0, 40.0, 0.7, 0.3);
   LimiterBounds bounds(truth);
   CeresHorizonPlanner planner;
-  InputParameter in;
-  in.active = {true, true, false, false, false, false, false};
-  in.target[0] = 1.2;
-  in.target[1] = -0.7;
+  InputParameter in = two_axis_motion();
   ASSERT_EQ(planner.begin(in, bounds), Result::kWorking);
   OutputParameter out;
   Result r = Result::kWorking;

@@ -63,6 +63,15 @@ struct WorstRatios {
   }
 };
 
+// The two-axis motion the allocation tests step through.
+inline InputParameter two_axis_motion() {
+  InputParameter in;
+  in.active = {true, true, false, false, false, false, false};
+  in.target[0] = 1.2;
+  in.target[1] = -0.7;
+  return in;
+}
+
 // A motion driven by `planner` against `truth` to its end (or 20000 cycles): the
 // monitor's worst ratios, the error at the end, and the commanded jerk's RMS
 // (over the moving axes, as the planner states it).
