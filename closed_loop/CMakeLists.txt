@@ -40,7 +40,8 @@ add_library(twin_campaigns
   src/target_loop.cpp
   src/cell_import.cpp
   src/endpoints.cpp
-  src/tune.cpp)
+  src/tune.cpp
+  src/thesis_tables.cpp)
 target_include_directories(twin_campaigns PUBLIC include)
 # The (alpha, gamma) sweep (tune.hpp) plots its front.
 target_link_libraries(twin_campaigns PUBLIC twin_closed_loop nlohmann_json::nlohmann_json PRIVATE Threads::Threads twin_plots)

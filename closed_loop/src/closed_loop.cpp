@@ -222,7 +222,11 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   const sim::RsiModeOptions& rsi = cell.rsi;
   limiter::Limiter* const judge = cell.judge.get();
 
-  const int max_cycles = static_cast<int>(10 * out.ptp_time / kCycle) + 500;
+  // The thesis simulated its planners over the recorded duration only: the bounds
+  // of a recorded profile end there (section 4-2-3, figure 5-2's offset).
+  const bool recorded_duration = !plans_from_limits(spec.planner) && spec.bounds != BoundsKind::kReal;
+  const int max_cycles = recorded_duration ? static_cast<int>(std::lround(out.ptp_time / kCycle))
+                                           : static_cast<int>(10 * out.ptp_time / kCycle) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
@@ -260,6 +264,9 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * models::kuka_per_si(axis));
   }
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
+  out.solved_through = recorded_duration && out.stops.empty() &&
+                       (plan.result() == planner::Result::kFinished ||
+                        (plan.result() == planner::Result::kWorking && out.cycles == max_cycles));
   out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
   trace_commands(commands, target, traced, judge, &out);

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "twin/closed_loop/model_store.hpp"
+#include "twin/closed_loop/thesis_tables.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/sim/experiment.hpp"
@@ -182,6 +183,7 @@ json closed_loop_json(const ClosedLoopResult& r) {
   json reasons = json::array();
   for (const sim::ControlledStop& s : r.stops) reasons.push_back(s.describe());
   return {{"reached", r.reached},
+          {"solved_through", r.solved_through},
           {"stops", r.stops.size()},
           {"stop_reasons", reasons},
           {"planner_result", r.planner_result},
@@ -329,18 +331,79 @@ std::string table(const std::vector<const CampaignRun*>& runs, const std::vector
 }
 
 // A cell of ours: the mean time ratio over the runs reached; of the thesis
-// planners: the mean end offset over all.
+// planners: the mean end offset over the successful runs (solved through the
+// recorded duration), as the thesis's tables 4-1 and 4-2 count them.
+struct ThesisTally {
+  int successes = 0;
+  double mean_offset = 0;
+};
+ThesisTally thesis_tally(const std::vector<const CampaignRun*>& here) {
+  ThesisTally t;
+  for (const CampaignRun* r : here)
+    if (r->result.solved_through) ++t.successes, t.mean_offset += r->result.final_command_error;
+  if (t.successes) t.mean_offset /= t.successes;
+  return t;
+}
+
 std::string grid_cell(bool ours, const std::vector<const CampaignRun*>& here) {
+  char cell[64];
+  if (!ours) {
+    const ThesisTally t = thesis_tally(here);
+    std::snprintf(cell, sizeof cell, "%.2f / %d of %zu", t.mean_offset, t.successes, here.size());
+    return cell;
+  }
   double sum = 0;
   int ok = 0;
   for (const CampaignRun* r : here) {
     ok += r->result.reached;
-    sum += ours ? (r->result.reached ? r->result.time_ratio : 0) : r->result.final_command_error;
+    sum += r->result.reached ? r->result.time_ratio : 0;
   }
-  char cell[64];
-  if (ours) std::snprintf(cell, sizeof cell, "%.3f / %d of %zu", ok ? sum / ok : 0.0, ok, here.size());
-  else std::snprintf(cell, sizeof cell, "%.2f / %d of %zu", sum / here.size(), ok, here.size());
+  std::snprintf(cell, sizeof cell, "%.3f / %d of %zu", ok ? sum / ok : 0.0, ok, here.size());
   return cell;
+}
+
+// Tables 4-1 (A1) and 4-2 (A2) beside ours: every Q2 of a motion in one cell,
+// "ours (n/5) | thesis (n/5)", then whether the successes agree within +-1 and
+// the mean offset within 2x. Counts the cells into `agreement`.
+std::string thesis_comparison(const std::string& planner, const std::vector<const CampaignRun*>& runs, int axis,
+                              json* agreement) {
+  std::vector<double> payloads;
+  std::vector<const CampaignRun*> mine;
+  for (const CampaignRun* r : runs)
+    if (r->axis == axis && r->joints.empty()) {
+      mine.push_back(r);
+      if (std::find(payloads.begin(), payloads.end(), r->payload) == payloads.end()) payloads.push_back(r->payload);
+    }
+  if (mine.empty()) return "";
+  std::sort(payloads.begin(), payloads.end());
+  int cells = 0, successes = 0, offsets = 0, both = 0;
+  std::string md = std::string("\n### ") + models::axis_name(axis) + ": " + planner + " beside thesis table " +
+                   (axis == 0 ? "4-1" : "4-2") +
+                   ": mean end offset (deg) over the successful runs (successes of all Q2) | the thesis's; "
+                   "then successes within +-1, offset within 2x (y/n)\n\n";
+  md += table(mine, payloads, [&](const std::vector<const CampaignRun*>& here) {
+    const ThesisCell thesis = thesis_table_cell(axis, here.front()->pose, here.front()->payload);
+    const ThesisTally t = thesis_tally(here);
+    char cell[128];
+    std::snprintf(cell, sizeof cell, "%.2f (%d/%zu)", t.mean_offset, t.successes, here.size());
+    if (thesis.successes < 0) return std::string(cell) + " \\| - (not in the thesis)";
+    const CellAgreement a = agree(thesis, t.successes, t.mean_offset);
+    ++cells;
+    successes += a.successes;
+    offsets += a.offset;
+    both += a.successes && a.offset;
+    char theirs[96];
+    if (thesis.successes == 0) std::snprintf(theirs, sizeof theirs, "x");
+    else std::snprintf(theirs, sizeof theirs, "%.2f (%d/5)", thesis.mean_offset_deg, thesis.successes);
+    return std::string(cell) + " \\| " + theirs + " " + (a.successes ? "y" : "n") + (a.offset ? "y" : "n");
+  });
+  (*agreement)[models::axis_name(axis)] = {{"cells", cells}, {"successes_within_1", successes},
+                                           {"offset_within_2x", offsets}, {"both", both}};
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "\nCells in the thesis's table: %d; successes within +-1: %d; mean offset within 2x: %d; both: %d.\n",
+                cells, successes, offsets, both);
+  return md + line;
 }
 
 // One planner's (and Q2's) tables, per axis; synchronized motions make one
@@ -395,6 +458,18 @@ json write_campaign_report(const std::string& out, const CampaignOptions& campai
     md += "\n## " + name + ": " + std::to_string(st.reached) + " of " + std::to_string(group.size()) + " reached, " +
           std::to_string(st.stops) + " controlled stops\n";
     md += group_tables(name, group, campaign);
+  }
+  for (app::PlannerKind planner : {app::PlannerKind::kThesisOneStep, app::PlannerKind::kThesisHorizon}) {
+    std::vector<const CampaignRun*> mine;
+    for (const CampaignRun& r : runs)
+      if (r.planner == planner) mine.push_back(&r);
+    if (mine.empty() || campaign.split == Split::kSync) continue;
+    json agreement = json::object();
+    std::string md_axes;
+    for (int axis : {0, 1}) md_axes += thesis_comparison(app::to_string(planner), mine, axis, &agreement);
+    if (md_axes.empty()) continue;
+    md += std::string("\n## ") + app::to_string(planner) + " against the thesis (all Q2 of a motion together)\n" + md_axes;
+    summary["thesis_agreement"][app::to_string(planner)] = agreement;
   }
   limiter::write_file_atomically(out + "/tables.md", md);
   return summary;

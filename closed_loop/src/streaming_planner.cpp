@@ -122,6 +122,31 @@ class BothWaysLimiter final : public limiter::Limiter {
 
 }  // namespace
 
+namespace {
+
+// "key=value,..." onto the thesis's options; a key it does not know is refused.
+void set_thesis_options(const std::string& text, planner::ThesisOptions* o) {
+  size_t at = 0;
+  while (at < text.size()) {
+    const size_t end = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, end - at);
+    at = end + 1;
+    const size_t eq = item.find('=');
+    char* rest = nullptr;
+    const double value = eq == std::string::npos ? NAN : std::strtod(item.c_str() + eq + 1, &rest);
+    if (eq == std::string::npos || rest == item.c_str() + eq + 1 || *rest != '\0')
+      throw std::invalid_argument("--thesis-options: expected key=number, got \"" + item + "\"");
+    const std::string key = item.substr(0, eq);
+    if (key == "n_steps") o->n_steps = static_cast<int>(value);
+    else if (key == "s") o->s = value, o->soft_penalty = std::max(o->soft_penalty, value);
+    else if (key == "s_u") o->s_u = value;
+    else if (key == "q1") o->q1 = value;
+    else throw std::invalid_argument("--thesis-options: " + key + ": expected n_steps, s, s_u or q1");
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
   if (spec.planner == PlannerKind::kFollow) {
     planner::FollowerOptions o;
@@ -143,8 +168,9 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const
   }
   planner::ThesisOptions thesis;
   if (spec.q2 > 0) thesis.q2 = spec.q2;
+  set_thesis_options(spec.thesis_options, &thesis);
   std::string why;
-  if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2: " + why);
+  if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2, --thesis-options: " + why);
   if (spec.planner == PlannerKind::kThesisOneStep) return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
   return std::make_unique<planner::ThesisHorizonPlanner>(thesis);
 }

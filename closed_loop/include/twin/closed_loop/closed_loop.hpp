@@ -54,6 +54,9 @@ struct ClosedLoopSpec {
   std::string robot_urdf;                // the learner's rigid-body model (--robot; "" = the shipped one):
                                          // the planner's and its models', never the truth's
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
+  // Thesis planners: "n_steps=5,s=100" sets ThesisOptions the thesis gives no
+  // number for (n_steps, s, s_u, q1); "" keeps the defaults.
+  std::string thesis_options;
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
   int settle_cycles = 50;                // after the last command, before the final error
@@ -87,6 +90,11 @@ struct TraceRow {
 
 struct ClosedLoopResult {
   bool reached = false;
+  // Thesis planners on a recorded profile (oracle, artificial): the run lasts the
+  // recorded duration, as the thesis simulated, and is "successful" (tables
+  // 4-1, 4-2) when every cycle of it solved and nothing stopped it; what is left
+  // to the target then is its end offset (final_command_error).
+  bool solved_through = false;
   std::string planner_result;            // the planner's last Result
   std::vector<sim::ControlledStop> stops;
   double time_to_target = 0;             // s, commands until the planner finished
