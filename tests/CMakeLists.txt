@@ -13,7 +13,7 @@ twin_add_test(learned_limiter_test learned_limiter_test.cpp)
 target_link_libraries(learned_limiter_test PRIVATE twin_campaigns twin_closed_loop twin_sim twin_limiter)
 
 twin_add_test(closed_loop_test closed_loop_test.cpp)
-target_link_libraries(closed_loop_test PRIVATE twin_closed_loop)
+target_link_libraries(closed_loop_test PRIVATE twin_closed_loop twin_campaigns)
 
 # Planning only loads the learned models (it never trains them): the tests that
 # plan have them trained first, into data/models (the thesis grid recorded

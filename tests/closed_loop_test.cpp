@@ -7,6 +7,7 @@
 #include "mujoco_test_env.hpp"
 #include "twin/closed_loop/sensor_client.hpp"
 #include "twin/closed_loop/fake_robot.hpp"
+#include "twin/closed_loop/thesis_tables.hpp"
 #include "twin/sim/truth.hpp"
 #include "twin/models/inverse_kinematics.hpp"
 
@@ -117,6 +118,29 @@ TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw
               r.stops.empty() ? "" : r.stops[0].describe().c_str());
   EXPECT_FALSE(r.reached);
   EXPECT_TRUE(!r.stops.empty() || r.planner_result == "infeasible");
+}
+
+TEST_F(ClosedLoop, ThesisTable42CellA2Conf2176kgIsReproduced) {
+  // Table 4-2's A2 conf2 176 kg: 5 of 5 runs solve through the recorded
+  // duration, mean end offset 2.53 deg. Ours must agree as plan-grid judges it.
+  int successes = 0;
+  double offset = 0;
+  for (double q2 : {1.0, 10.0, 100.0, 1000.0, 10000.0}) {
+    ClosedLoopSpec spec = motion({1}, "conf2", 176, 1);
+    spec.planner = PlannerKind::kThesisOneStep;
+    spec.rsi.monitor = false;
+    spec.q2 = q2;
+    const ClosedLoopResult r = run_closed_loop(robot(), spec);
+    if (r.solved_through) ++successes, offset += r.final_command_error;
+  }
+  if (successes) offset /= successes;
+  std::printf("[ measured ] A2 conf2 176 kg: %d of 5 solved through, mean end offset %.2f deg (thesis 5/5, 2.53)\n",
+              successes, offset);
+  const closed_loop::ThesisCell thesis = closed_loop::thesis_table_cell(1, "conf2", 176);
+  ASSERT_EQ(thesis.successes, 5);
+  const closed_loop::CellAgreement a = closed_loop::agree(thesis, successes, offset);
+  EXPECT_TRUE(a.successes);
+  EXPECT_TRUE(a.offset);
 }
 
 // A robot that follows at once (it stands where the last correction put it),
