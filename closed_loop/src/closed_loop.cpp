@@ -50,11 +50,15 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
   program.rest_cycles = 0;
   const sim::ProgramResult run = controller.run(start, {target}, program);
   if (!run.ok()) throw std::runtime_error("controller PTP failed: " + run.error);
-  std::vector<planner::State> p(run.measured.size() + 1);
+  // Measured as a recording is, encoder noise included: the thesis derived its
+  // bounds from measured positions, and a noise-free profile's jerk is flat to
+  // 1e-6 rad/s^3 at cruise, which pins the input bounds (4-6) to u = 0 there.
+  limiter::Recording measured;
+  sim::measure_samples(run, start, motion.seed, motion.encoder_noise, &measured);
+  std::vector<planner::State> p(measured.position_kuka.size());
   std::vector<double> q(p.size());
   for (int i = 0; i < kAxes; ++i) {
-    q[0] = start[i];
-    for (size_t k = 0; k < run.measured.size(); ++k) q[k + 1] = run.measured[k][i];
+    for (size_t k = 0; k < q.size(); ++k) q[k] = models::from_kuka(i, measured.position_kuka[k][i]);
     const limiter::Derivatives d = limiter::derive(q, twin.options().cycle);
     for (size_t k = 0; k < q.size(); ++k) p[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
   }
