@@ -146,7 +146,7 @@ void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot)
 // oracle: --bounds oracle and artificial are refused).
 struct PlannedMotion {
   models::JointVector start{}, target{};     // SI
-  std::vector<planner::State> ptp_profile;   // the controller's own 100 % PTP, per cycle (FFD derivatives)
+  std::vector<planner::State> ptp_profile;   // the controller's own 100 % PTP, per cycle: measured (encoder noise), FFD derivatives
   double ptp_time = 0;                       // s, its duration: the yardstick of time ratios
   limiter::Limiter* truth_limiter = nullptr;  // the truth's Limiter: safe-brake's oracle bounds
   std::shared_ptr<void> owner;               // keeps truth_limiter alive
