@@ -120,27 +120,36 @@ TEST_F(ClosedLoop, TheThesisOneStepPlannerOnTheRecordedProfileEndsAsTheThesisSaw
   EXPECT_TRUE(!r.stops.empty() || r.planner_result == "infeasible");
 }
 
-TEST_F(ClosedLoop, ThesisTable42CellA2Conf2176kgIsReproduced) {
-  // Table 4-2's A2 conf2 176 kg: 5 of 5 runs solve through the recorded
-  // duration, mean end offset 2.53 deg. Ours must agree as plan-grid judges it.
+// A cell of the thesis's tables 4-1/4-2 as plan-grid judges it: the five Q2 runs,
+// successful when they solve through the recorded duration.
+void expect_thesis_cell(const ClosedLoopSpec& base, int axis, const std::string& pose, double payload) {
   int successes = 0;
   double offset = 0;
   for (double q2 : {1.0, 10.0, 100.0, 1000.0, 10000.0}) {
-    ClosedLoopSpec spec = motion({1}, "conf2", 176, 1);
+    ClosedLoopSpec spec = base;
     spec.planner = PlannerKind::kThesisOneStep;
     spec.rsi.monitor = false;
     spec.q2 = q2;
-    const ClosedLoopResult r = run_closed_loop(robot(), spec);
+    const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), spec);
     if (r.solved_through) ++successes, offset += r.final_command_error;
   }
   if (successes) offset /= successes;
-  std::printf("[ measured ] A2 conf2 176 kg: %d of 5 solved through, mean end offset %.2f deg (thesis 5/5, 2.53)\n",
-              successes, offset);
-  const closed_loop::ThesisCell thesis = closed_loop::thesis_table_cell(1, "conf2", 176);
-  ASSERT_EQ(thesis.successes, 5);
+  const closed_loop::ThesisCell thesis = closed_loop::thesis_table_cell(axis, pose, payload);
+  std::printf("[ measured ] %s %s %g kg: %d of 5 solved through, mean end offset %.2f deg (thesis %d/5, %.2f)\n",
+              models::axis_name(axis), pose.c_str(), payload, successes, offset, thesis.successes,
+              thesis.mean_offset_deg);
+  ASSERT_GT(thesis.successes, 0);
   const closed_loop::CellAgreement a = closed_loop::agree(thesis, successes, offset);
   EXPECT_TRUE(a.successes);
   EXPECT_TRUE(a.offset);
+}
+
+TEST_F(ClosedLoop, ThesisTable41CellA1Transp76kgIsReproduced) {
+  expect_thesis_cell(motion({0}, "transp", 76, 1), 0, "transp", 76);  // thesis: 3 of 5, 10.20 deg
+}
+
+TEST_F(ClosedLoop, ThesisTable42CellA2Conf2176kgIsReproduced) {
+  expect_thesis_cell(motion({1}, "conf2", 176, 1), 1, "conf2", 176);  // thesis: 5 of 5, 2.53 deg
 }
 
 // A robot that follows at once (it stands where the last correction put it),
