@@ -50,11 +50,15 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
   program.rest_cycles = 0;
   const sim::ProgramResult run = controller.run(start, {target}, program);
   if (!run.ok()) throw std::runtime_error("controller PTP failed: " + run.error);
-  std::vector<planner::State> p(run.measured.size() + 1);
+  // Measured as a recording is, encoder noise included: the thesis derived its
+  // bounds from measured positions, and a noise-free profile's jerk is flat to
+  // 1e-6 rad/s^3 at cruise, which pins the input bounds (4-6) to u = 0 there.
+  limiter::Recording measured;
+  sim::measure_samples(run, start, motion.seed, motion.encoder_noise, &measured);
+  std::vector<planner::State> p(measured.position_kuka.size());
   std::vector<double> q(p.size());
   for (int i = 0; i < kAxes; ++i) {
-    q[0] = start[i];
-    for (size_t k = 0; k < run.measured.size(); ++k) q[k + 1] = run.measured[k][i];
+    for (size_t k = 0; k < q.size(); ++k) q[k] = models::from_kuka(i, measured.position_kuka[k][i]);
     const limiter::Derivatives d = limiter::derive(q, twin.options().cycle);
     for (size_t k = 0; k < q.size(); ++k) p[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
   }
@@ -239,7 +243,11 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   const sim::RsiModeOptions& rsi = cell.rsi;
   limiter::Limiter* const judge = cell.judge.get();
 
-  const int max_cycles = static_cast<int>(10 * out.ptp_time / kCycle) + 500;
+  // The thesis simulated its planners over the recorded duration only: the bounds
+  // of a recorded profile end there (section 4-2-3, figure 5-2's offset).
+  const bool recorded_duration = !plans_from_limits(spec.planner) && spec.bounds != BoundsKind::kReal;
+  const int max_cycles = recorded_duration ? static_cast<int>(std::lround(out.ptp_time / kCycle))
+                                           : static_cast<int>(10 * out.ptp_time / kCycle) + 500;
   std::vector<sim::JointVector> commands = {start, start, start};
   JointVector hold = start;
   for (int k = 0; k < max_cycles && plan.result() == planner::Result::kWorking; ++k) {
@@ -277,6 +285,9 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
     out.final_command_error = std::max(out.final_command_error, std::abs(hold[axis] - target[axis]) * models::kuka_per_si(axis));
   }
   out.reached = finished_at > 0 && out.stops.empty() && out.final_error < 1e-3;
+  out.solved_through = recorded_duration && out.stops.empty() &&
+                       (plan.result() == planner::Result::kFinished ||
+                        (plan.result() == planner::Result::kWorking && out.cycles == max_cycles));
   out.time_to_target = finished_at > 0 ? finished_at * kCycle : 0;
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
   out.jerk_rms = command_jerk_rms(commands, axes, finished_at > 0 ? finished_at : out.cycles);

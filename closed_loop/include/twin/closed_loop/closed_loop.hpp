@@ -55,6 +55,9 @@ struct ClosedLoopSpec {
   std::string robot_urdf;                // the learner's rigid-body model (--robot; "" = the shipped one):
                                          // the planner's and its models', never the truth's
   double q2 = 0;                         // thesis planners' Q2 (0 = their default)
+  // Thesis planners: "n_steps=5,s=100" sets ThesisOptions the thesis gives no
+  // number for (n_steps, s, s_u, q1); "" keeps the defaults.
+  std::string thesis_options;
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   double jerk_weight = -1;               // ceres-horizon's (< 0: its default)
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
@@ -89,6 +92,11 @@ struct TraceRow {
 
 struct ClosedLoopResult {
   bool reached = false;
+  // Thesis planners on a recorded profile (oracle, artificial): the run lasts the
+  // recorded duration, as the thesis simulated, and is "successful" (tables
+  // 4-1, 4-2) when every cycle of it solved and nothing stopped it; what is left
+  // to the target then is its end offset (final_command_error).
+  bool solved_through = false;
   std::string planner_result;            // the planner's last Result
   std::vector<sim::ControlledStop> stops;
   double time_to_target = 0;             // s, commands until the planner finished
@@ -142,7 +150,7 @@ void validate(const ClosedLoopSpec& spec, const models::RobotDescription& robot)
 // oracle: --bounds oracle and artificial are refused).
 struct PlannedMotion {
   models::JointVector start{}, target{};     // SI
-  std::vector<planner::State> ptp_profile;   // the controller's own 100 % PTP, per cycle (FFD derivatives)
+  std::vector<planner::State> ptp_profile;   // the controller's own 100 % PTP, per cycle: measured (encoder noise), FFD derivatives
   double ptp_time = 0;                       // s, its duration: the yardstick of time ratios
   limiter::Limiter* truth_limiter = nullptr;  // the truth's Limiter: safe-brake's oracle bounds
   std::shared_ptr<void> owner;               // keeps truth_limiter alive
