@@ -12,7 +12,7 @@ namespace twin::app {
 
 void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) {
   add_mode_option(cmd, "--planner", &spec->planner, [](const std::string& t) { return parse_planner(t); },
-                  "safe-brake (ours), ceres-horizon, thesis-one-step or thesis-horizon")
+                  "safe-brake (ours), ceres-horizon, follow (a target that moves), thesis-one-step or thesis-horizon")
       ->default_str(to_string(spec->planner));
   add_mode_option(cmd, "--bounds", &spec->bounds, [](const std::string& t) { return parse_bounds(t); },
                   "oracle (the recorded 100 % profile / the reference Limiter), artificial (predicted from the "
