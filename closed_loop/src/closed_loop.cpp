@@ -162,6 +162,14 @@ TwinCell::TwinCell(const models::RobotDescription& robot, const ClosedLoopSpec& 
   controller->start(start);
 }
 
+void attach_oracle(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion* motion) {
+  if (spec.bounds != BoundsKind::kOracle) return;
+  // The truth's own Limiter: a yardstick that knows what no real cell tells.
+  auto truth = std::make_shared<sim::Truth>(spec.motion.truth, robot, sim::declared_payload(spec.motion));
+  motion->truth_limiter = &truth->limiter();
+  motion->owner = truth;
+}
+
 BrakingRows brake_to_rest(sim::RsiController& controller, const JointVector& correction, ClosedLoopResult* out) {
   BrakingRows braking;
   for (int k = 0, held = 0; k < kMaxBrakingCycles && controller.stopped() && held < kHeldCycles; ++k) {
@@ -215,13 +223,7 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
   m.ptp_profile = record_profile(robot, spec.motion, m.start, m.target);
   m.ptp_time = (m.ptp_profile.size() - 1) * kCycle;
-  if (plans_from_limits(spec.planner) && spec.bounds == BoundsKind::kOracle) {
-    // The truth's own Limiter: a yardstick that knows what no real cell tells.
-    auto truth = std::make_shared<sim::Truth>(spec.motion.truth, robot,
-                                              sim::declared_payload(spec.motion));
-    m.truth_limiter = &truth->limiter();
-    m.owner = truth;
-  }
+  if (plans_from_limits(spec.planner)) attach_oracle(robot, spec, &m);
   return m;
 }
 

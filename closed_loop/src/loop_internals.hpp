@@ -24,6 +24,10 @@ struct TwinCell {
   std::unique_ptr<sim::RsiController> controller;
 };
 
+// For --bounds oracle, the truth's Limiter as the plan's bounds (kept alive by
+// motion->owner); nothing for the other bounds.
+void attach_oracle(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion* motion);
+
 // The controller's setpoint at the end of each cycle while it brakes after a stop.
 using BrakingRows = std::vector<std::array<sim::AxisSetpoint, models::kAxes>>;
 

@@ -62,11 +62,7 @@ app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::Clo
   motion.start = stream_start(robot, spec, stream);
   motion.target = stream.farthest_from(motion.start);
   motion.both_ways = true;
-  if (spec->bounds == app::BoundsKind::kOracle) {
-    auto truth = std::make_shared<sim::Truth>(spec->motion.truth, robot, sim::declared_payload(spec->motion));
-    motion.truth_limiter = &truth->limiter();
-    motion.owner = truth;
-  }
+  app::attach_oracle(robot, *spec, &motion);
   return motion;
 }
 

@@ -107,6 +107,15 @@ double lowest_stop(double q, double v, double a, const AxisPlanLimits& l, double
   return -stop_up(-q, -v, -a, l.j, l.a_pos, duration);
 }
 
+namespace {
+// Where braking now brings the axis to rest, in the direction it moves (once a
+// positive or negative acceleration is ramped out), and how long that takes.
+double stop_ahead(const AxisState& x, const AxisPlanLimits& l, double* duration = nullptr) {
+  return x.v + x.a * std::abs(x.a) / (2 * l.j) >= 0 ? highest_stop(x.q, x.v, x.a, l, duration)
+                                                     : lowest_stop(x.q, x.v, x.a, l, duration);
+}
+}  // namespace
+
 double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l, double tolerance) {
   constexpr double kStep = 1e-5, kLongest = 60;
   Axis1 s{x.q, x.v, x.a};
@@ -196,10 +205,7 @@ Result TargetFollower::read_limits(const State& state, BoundsSource& bounds) {
     here[i] = there[i] = x.q;
     velocity[i] = !moving_[i] ? 0 : x.v >= 0 ? fast_[i] : -fast_[i];
     if (moving_[i] && limits_known_) {
-      const AxisPlanLimits& l = limits_[i];
-      const double stop = x.v + x.a * std::abs(x.a) / (2 * l.j) >= 0 ? highest_stop(x.q, x.v, x.a, l)
-                                                                       : lowest_stop(x.q, x.v, x.a, l);
-      there[i] = std::clamp(stop, options_.lower[i], options_.upper[i]);
+      there[i] = std::clamp(stop_ahead(x, limits_[i]), options_.lower[i], options_.upper[i]);
     }
   }
   limiter::Limits a, b;
@@ -226,10 +232,7 @@ bool TargetFollower::landing_jerk(int axis, const AxisState& x0, double target, 
   const AxisPlanLimits& l = limits_[axis];
   const double dt = cycle_, lo = options_.lower[axis], hi = options_.upper[axis];
   double duration = 0;
-  if (x0.v + x0.a * std::abs(x0.a) / (2 * l.j) >= 0)
-    highest_stop(x0.q, x0.v, x0.a, l, &duration);
-  else
-    lowest_stop(x0.q, x0.v, x0.a, l, &duration);
+  stop_ahead(x0, l, &duration);
   // Around the braking manoeuvre's length; on a moving target as long as it may
   // be: catching up takes longer than stopping.
   const int braking = static_cast<int>(std::ceil(duration / dt - 1e-9));
@@ -306,9 +309,7 @@ double TargetFollower::choose_jerk(int axis, const AxisState& x, double target, 
   // Too far to land: head for where the target will be once the axis could
   // stop, not where it is (else it trails a moving target by a braking distance).
   double braking = 0;
-  const AxisPlanLimits& l = limits_[axis];
-  if (x.v + x.a * std::abs(x.a) / (2 * l.j) >= 0) highest_stop(x.q, x.v, x.a, l, &braking);
-  else lowest_stop(x.q, x.v, x.a, l, &braking);
+  stop_ahead(x, limits_[axis], &braking);
   const double ahead = std::clamp(target + target_velocity * braking, options_.lower[axis] + options_.clearance,
                                   options_.upper[axis] - options_.clearance);
   return search_jerk(axis, x, ahead);
