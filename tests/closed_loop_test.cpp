@@ -152,6 +152,54 @@ TEST_F(ClosedLoop, ThesisTable42CellA2Conf2176kgIsReproduced) {
   expect_thesis_cell(motion({1}, "conf2", 176, 1), 1, "conf2", 176);  // thesis: 5 of 5, 2.53 deg
 }
 
+TEST_F(ClosedLoop, AThesisRunSaysWhereItFellBehindAndWhereItFailed) {
+  // A1 shorter 76 kg, Q2 100: 0 of 5 solve through here (4 of 5 in the thesis).
+  ClosedLoopSpec spec = motion({0}, "shorter", 76, 1);
+  spec.planner = PlannerKind::kThesisOneStep;
+  spec.rsi.monitor = false;
+  spec.q2 = 100;
+  const ClosedLoopResult r = run_closed_loop(robot(), spec);
+  const ClosedLoopResult::ThesisTrail& t = r.thesis;
+  std::printf("[ measured ] A1 shorter 76 kg, Q2 100: %s at cycle %d in the profile's %s; lag %.2f deg at its cruise, "
+              "%.2f at its braking; the look-ahead needs a snap in [%.0f, %.0f], (4-6) allows |u| <= %.0f deg/s^4\n",
+              r.planner_result.c_str(), r.cycles, t.failed_in.c_str(), t.lag_at_cruise, t.lag_at_braking,
+              t.needed_lower, t.needed_upper, t.allowed);
+  EXPECT_FALSE(r.solved_through);
+  EXPECT_EQ(t.failed_in, "braking");
+  // Behind at the cruise already, further behind when braking begins.
+  EXPECT_GT(t.lag_at_cruise, 0.5);
+  EXPECT_GT(t.lag_at_braking, t.lag_at_cruise);
+  // Velocity still >= 0 at the end of the look-ahead needs the deceleration to
+  // end faster than the profile's jerk changes allow.
+  EXPECT_GT(t.needed_lower, t.allowed);
+  EXPECT_GE(t.allowed, 0);
+
+  spec.motion.pose = "transp";  // 4 of 5 solve through here: nothing failed
+  const ClosedLoopResult solved = run_closed_loop(robot(), spec);
+  EXPECT_TRUE(solved.solved_through);
+  EXPECT_TRUE(solved.thesis.failed_in.empty());
+  EXPECT_GT(solved.thesis.lag_at_braking, 0.0);
+}
+
+TEST_F(ClosedLoop, ThesisOptionsSetTheProfilesFilterAndDatingOrSayWhatIsWrong) {
+  ClosedLoopSpec spec = motion({1}, "conf2", 176, 1);
+  spec.planner = PlannerKind::kThesisOneStep;
+  spec.rsi.monitor = false;
+  const ClosedLoopResult plain = run_closed_loop(robot(), spec);
+  spec.thesis_options = "cutoff=40,order=2,causal=0,delay=1";
+  const ClosedLoopResult other = run_closed_loop(robot(), spec);
+  EXPECT_NE(plain.final_command_error, other.final_command_error);  // another profile, another run
+  for (const char* bad : {"cutoff=200", "order=9", "delay=11", "delay=-1", "filter=1"}) {
+    spec.thesis_options = bad;
+    try {
+      run_closed_loop(robot(), spec);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--thesis-options"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // A robot that follows at once (it stands where the last correction put it),
 // answered by `client` until it sends Stop: the last answer, the cycles, and
 // what the client's cycles allocated.

@@ -34,7 +34,7 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) 
   cmd->add_flag("!--no-monitor", spec->rsi.monitor,
                 "no controlled stops: the planner alone decides (the thesis's chapter 4 simulations)");
   if (with_q2) cmd->add_option("--q2", spec->q2, "thesis planners: the velocity weight Q2 (default theirs)");
-  cmd->add_option("--thesis-options", spec->thesis_options, "thesis planners: e.g. n_steps=5,s=100 (n_steps, s, s_u, q1)");
+  cmd->add_option("--thesis-options", spec->thesis_options, "thesis planners: e.g. n_steps=5,s=100 (n_steps, s, s_u, q1; cutoff, order, causal: the profile's filter; delay, profile_vmax)");
   cmd->add_option(cmd->get_option_no_throw("--robot") ? "--robot-urdf" : "--robot,--robot-urdf", spec->robot_urdf,
                   closed_loop::kRobotUrdfHelp);
 }

@@ -8,6 +8,8 @@
 //   envelope (envelope.hpp), so for it artificial and real are the same.
 #include "twin/closed_loop/closed_loop.hpp"
 
+#include "thesis_settings.hpp"
+
 #include "loop_internals.hpp"
 
 #include <algorithm>
@@ -41,7 +43,8 @@ const double kCycle = sim::TwinOptions().cycle;
 // derivatives (thesis section 2-2) of what the twin measured under the
 // controller's own PTP.
 std::vector<planner::State> record_profile(const models::RobotDescription& robot, const sim::ExperimentSpec& motion,
-                                           const sim::JointVector& start, const sim::JointVector& target) {
+                                           const sim::JointVector& start, const sim::JointVector& target,
+                                           const limiter::DerivationOptions& derivation) {
   const models::Payload payload = sim::declared_payload(motion);
   sim::Truth truth(motion.truth, robot, payload);
   sim::Twin& twin = truth.twin();
@@ -59,7 +62,7 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
   std::vector<double> q(p.size());
   for (int i = 0; i < kAxes; ++i) {
     for (size_t k = 0; k < q.size(); ++k) q[k] = models::from_kuka(i, measured.position_kuka[k][i]);
-    const limiter::Derivatives d = limiter::derive(q, twin.options().cycle);
+    const limiter::Derivatives d = limiter::derive(q, twin.options().cycle, derivation);
     for (size_t k = 0; k < q.size(); ++k) p[k][i] = {q[k], d.v[k], d.a[k], d.j[k]};
   }
   return p;
@@ -93,6 +96,42 @@ TraceAxis trace_axis(int axis, const sim::AxisSetpoint& state, double q_measured
   const limiter::AxisLimits& l = lim.axis[axis];
   return {models::to_kuka(axis, state.q), state.v * u, state.a * u, state.j * u, models::to_kuka(axis, q_measured),
           l.velocity * u, l.accel_pos * u, -l.accel_neg * u, l.jerk * u, models::to_kuka(axis, target)};
+}
+
+}  // namespace
+
+namespace {
+
+// Where a thesis planner's run went against its recorded profile (ClosedLoopResult::
+// ThesisTrail): the profile's cruise is where its speed is within 1 % of its peak.
+// Step k's command is planned against profile sample k + 1 (OracleBounds).
+ClosedLoopResult::ThesisTrail thesis_trail(const StreamingPlanner& plan, const std::vector<JointVector>& commands,
+                                           int axis) {
+  ClosedLoopResult::ThesisTrail trail;
+  const std::vector<planner::State>& profile = plan.motion().ptp_profile;
+  const double s = plan.target()[axis] >= plan.start()[axis] ? 1.0 : -1.0, unit = models::kuka_per_si(axis);
+  double peak = 0;
+  for (const planner::State& x : profile) peak = std::max(peak, s * x[axis].v);
+  size_t cruise = profile.size(), braking = 0;
+  for (size_t i = 0; i < profile.size(); ++i)
+    if (s * profile[i][axis].v >= 0.99 * peak) cruise = std::min(cruise, i), braking = i;
+  auto lag_at = [&](size_t i) {
+    const size_t c = std::min(i + 2, commands.size() - 1);  // commands[3 + k] is step k's, planned for sample k + 1
+    return s * (profile[std::min(i, profile.size() - 1)][axis].q - commands[c][axis]) * unit;
+  };
+  trail.lag_at_cruise = lag_at(cruise);
+  trail.lag_at_braking = lag_at(braking);
+  const auto* thesis = dynamic_cast<const planner::ThesisPlannerBase*>(&plan.planner());
+  if (thesis && plan.result() == planner::Result::kInfeasible) {
+    const size_t failed = static_cast<size_t>(plan.cycle_us().size());  // the sample the failing step planned for
+    trail.failed_in = failed < cruise ? "accelerating" : failed <= braking ? "cruising" : "braking";
+    const planner::ThesisAxisDiagnostics& d = thesis->diagnostics().axis[axis];
+    const double lower = s * d.velocity_lower, upper = s * d.velocity_upper;
+    trail.needed_lower = std::min(lower, upper) * unit;
+    trail.needed_upper = std::max(lower, upper) * unit;
+    trail.allowed = d.input_upper * unit;
+  }
+  return trail;
 }
 
 }  // namespace
@@ -221,7 +260,7 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
   PlannedMotion m;
   validate_motion(robot, spec.motion, &m.start, &m.target);
   // The controller's own PTP of the motion: the yardstick, and the oracle's profile.
-  m.ptp_profile = record_profile(robot, spec.motion, m.start, m.target);
+  m.ptp_profile = record_profile(robot, spec.motion, m.start, m.target, parse_thesis_options(spec.thesis_options).derivation);
   m.ptp_time = (m.ptp_profile.size() - 1) * kCycle;
   if (plans_from_limits(spec.planner)) attach_oracle(robot, spec, &m);
   return m;
@@ -294,6 +333,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
   out.jerk_rms = command_jerk_rms(commands, axes, finished_at > 0 ? finished_at : out.cycles);
   out.fallbacks = plan.fallbacks();
+  if (recorded_duration) out.thesis = thesis_trail(plan, commands, axes[0]);
   trace_commands(commands, target, traced, judge, &out);
   trace_braking(braking, target, traced, executed_cycles, judge, &out);
   const Percentiles p = percentiles(cycle_us);

@@ -1,6 +1,7 @@
 #include "twin/closed_loop/run_report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -366,6 +367,43 @@ std::string grid_cell(bool ours, const std::vector<const CampaignRun*>& here) {
   return cell;
 }
 
+// Where the runs of each cell went (ClosedLoopResult::ThesisTrail), means over
+// all Q2: how far the command was behind the profile when it reached its cruise
+// and when it began to brake, the end offset of the successful runs, and the
+// failures by the profile's phase with the snap the look-ahead needed over the
+// one (4-6) allowed.
+std::string thesis_trail_table(const std::vector<const CampaignRun*>& runs, const std::vector<double>& payloads,
+                               int axis) {
+  std::string md = std::string("\n### ") + models::axis_name(axis) +
+                   ": where it went: lag behind the profile (deg) at its cruise / at its braking / end offset of the "
+                   "successful runs; failures by phase (needed snap / allowed, median)\n\n";
+  return md + table(runs, payloads, [](const std::vector<const CampaignRun*>& here) {
+    double cruise = 0, braking = 0;
+    std::vector<double> need;
+    std::map<std::string, int> failed;
+    for (const CampaignRun* r : here) {
+      const app::ClosedLoopResult::ThesisTrail& t = r->result.thesis;
+      cruise += t.lag_at_cruise / here.size();
+      braking += t.lag_at_braking / here.size();
+      if (t.failed_in.empty()) continue;
+      ++failed[t.failed_in];
+      need.push_back(t.allowed > 0 ? t.needed_lower / t.allowed : INFINITY);
+    }
+    const ThesisTally tally = thesis_tally(here);
+    char offset[32] = "-", cell[160];
+    if (tally.successes) std::snprintf(offset, sizeof offset, "%.2f", tally.mean_offset);
+    std::snprintf(cell, sizeof cell, "%.2f / %.2f / %s", cruise, braking, offset);
+    std::string out = cell;
+    for (const auto& [phase, n] : failed) out += "; " + std::to_string(n) + " in " + phase;
+    if (!need.empty()) {
+      std::nth_element(need.begin(), need.begin() + need.size() / 2, need.end());
+      std::snprintf(cell, sizeof cell, " (%.1fx)", need[need.size() / 2]);
+      out += cell;
+    }
+    return out;
+  });
+}
+
 // Tables 4-1 (A1) and 4-2 (A2) beside ours: every Q2 of a motion in one cell,
 // "ours (n/5) | thesis (n/5)", then whether the successes agree within +-1 and
 // the mean offset within 2x. Counts the cells into `agreement`.
@@ -407,7 +445,7 @@ std::string thesis_comparison(const std::string& planner, const std::vector<cons
   std::snprintf(line, sizeof line,
                 "\nCells in the thesis's table: %d; successes within +-1: %d; mean offset within 2x: %d; both: %d.\n",
                 cells, successes, offsets, both);
-  return md + line;
+  return md + line + thesis_trail_table(mine, payloads, axis);
 }
 
 // One planner's (and Q2's) tables, per axis; synchronized motions make one

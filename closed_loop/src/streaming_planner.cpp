@@ -5,6 +5,8 @@
 // the learned models alone.
 #include "twin/closed_loop/closed_loop.hpp"
 
+#include "thesis_settings.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,12 +30,15 @@ using Clock = std::chrono::steady_clock;
 using models::JointVector;
 using models::kAxes;
 
-// The recorded profile's next sample, as it comes (oracle).
+// The recorded profile's next sample, as it comes (oracle), or `delay` samples
+// late (--thesis-options delay=N): forward differences date a sample's v, a, j
+// half, one and one and a half cycles after its position.
 class OracleBounds final : public planner::BoundsSource {
  public:
-  explicit OracleBounds(const std::vector<planner::State>& profile) : profile_(profile) {}
+  OracleBounds(const std::vector<planner::State>& profile, int delay) : profile_(profile), delay_(delay) {}
   limiter::Status next_bounds(const planner::State&, int steps_ahead, planner::Bounds* out) override {
-    const size_t k = std::min(profile_.size() - 1, next_ + steps_ahead);
+    const size_t ahead = next_ + steps_ahead, late = static_cast<size_t>(delay_);
+    const size_t k = std::min(profile_.size() - 1, ahead > late ? ahead - late : 0);
     if (steps_ahead == 0) ++next_;
     for (int i = 0; i < kAxes; ++i) (*out)[i] = {profile_[k][i].v, profile_[k][i].a, profile_[k][i].j};
     return limiter::Status::kOk;
@@ -41,6 +46,7 @@ class OracleBounds final : public planner::BoundsSource {
 
  private:
   const std::vector<planner::State>& profile_;
+  const int delay_;
   size_t next_ = 1;
 };
 
@@ -123,10 +129,11 @@ class BothWaysLimiter final : public limiter::Limiter {
 
 }  // namespace
 
-namespace {
-
-// "key=value,..." onto the thesis's options; a key it does not know is refused.
-void set_thesis_options(const std::string& text, planner::ThesisOptions* o) {
+// "key=value,..." onto the thesis's options and the derivation of the recorded
+// profile they plan on; a key it does not know is refused.
+ThesisSettings parse_thesis_options(const std::string& text) {
+  ThesisSettings out;
+  planner::ThesisOptions* o = &out.planner;
   size_t at = 0;
   while (at < text.size()) {
     const size_t end = std::min(text.find(',', at), text.size());
@@ -142,11 +149,20 @@ void set_thesis_options(const std::string& text, planner::ThesisOptions* o) {
     else if (key == "s") o->s = value, o->soft_penalty = std::max(o->soft_penalty, value);
     else if (key == "s_u") o->s_u = value;
     else if (key == "q1") o->q1 = value;
-    else throw std::invalid_argument("--thesis-options: " + key + ": expected n_steps, s, s_u or q1");
+    else if (key == "cutoff") out.derivation.cutoff_hz = value;
+    else if (key == "order") out.derivation.order = static_cast<int>(value);
+    else if (key == "causal") out.derivation.zero_phase = value == 0;
+    else if (key == "delay") out.delay = static_cast<int>(value);
+    else if (key == "profile_vmax") out.profile_vmax = value != 0;
+    else throw std::invalid_argument("--thesis-options: " + key +
+                                     ": expected n_steps, s, s_u, q1, cutoff, order, causal, delay or profile_vmax");
   }
+  std::string why;
+  if (!out.derivation.IsValid(kRsiCycleS, &why)) throw std::invalid_argument("--thesis-options: " + why);
+  if (out.delay < 0 || out.delay > 10)
+    throw std::invalid_argument("--thesis-options: delay: expected 0..10 cycles, got " + std::to_string(out.delay));
+  return out;
 }
-
-}  // namespace
 
 std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
   if (spec.planner == PlannerKind::kFollow) {
@@ -172,9 +188,8 @@ std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const
     if (!horizon.IsValid(&why)) throw std::invalid_argument("--jerk-weight: " + why);
     return std::make_unique<planner::CeresHorizonPlanner>(horizon);
   }
-  planner::ThesisOptions thesis;
+  planner::ThesisOptions thesis = parse_thesis_options(spec.thesis_options).planner;
   if (spec.q2 > 0) thesis.q2 = spec.q2;
-  set_thesis_options(spec.thesis_options, &thesis);
   std::string why;
   if (!thesis.IsValid(&why)) throw std::invalid_argument("--q2, --thesis-options: " + why);
   if (spec.planner == PlannerKind::kThesisOneStep) return std::make_unique<planner::ThesisOneStepPlanner>(thesis);
@@ -307,7 +322,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
     }
   } else if (spec.bounds == BoundsKind::kOracle) {
-    p.source = std::make_unique<OracleBounds>(motion_.ptp_profile);
+    p.source = std::make_unique<OracleBounds>(motion_.ptp_profile, parse_thesis_options(spec.thesis_options).delay);
   } else {
     std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
     std::array<limiter::MotionContext, kAxes> contexts;
@@ -334,6 +349,13 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
     p.in.current[i].q = start_[i];
     p.in.max_velocity[i] = robot.axes[i].rated_velocity;
   }
+  // The thesis's v_adm_max is the peak its derivation gave (table 2-8), not the rated one.
+  if (!ours && spec.bounds != BoundsKind::kReal && parse_thesis_options(spec.thesis_options).profile_vmax)
+    for (int axis : axes) {
+      p.in.max_velocity[axis] = 0;
+      for (const planner::State& x : motion_.ptp_profile)
+        p.in.max_velocity[axis] = std::max(p.in.max_velocity[axis], std::abs(x[axis].v));
+    }
   command_ = start_;
   result_ = p.plan->begin(p.in, *p.source);
   // The step must not allocate: room for ten times the PTP, or an hour without one.
@@ -344,6 +366,7 @@ StreamingPlanner::~StreamingPlanner() = default;
 
 void StreamingPlanner::set_target(const JointVector& target) { parts_->in.target = target; }
 const planner::State& StreamingPlanner::state() const { return parts_->in.current; }
+const planner::Planner& StreamingPlanner::planner() const { return *parts_->plan; }
 const JointVector& StreamingPlanner::current_target() const { return parts_->in.target; }
 
 planner::Result StreamingPlanner::step(JointVector* command) {

@@ -99,6 +99,13 @@ void butterworth_zero_phase(std::vector<double>* signal, double dt, int order, d
   signal->assign(reversed.rbegin(), reversed.rend());
 }
 
+namespace {
+void low_pass(std::vector<double>* signal, double dt, const DerivationOptions& o) {
+  if (o.zero_phase) return butterworth_zero_phase(signal, dt, o.order, o.cutoff_hz);
+  if (o.order > 0 && !signal->empty()) run_forward(signal, design_lowpass(o.order, o.cutoff_hz, dt));
+}
+}  // namespace
+
 Derivatives derive(const std::vector<double>& position, double dt, const DerivationOptions& options) {
   std::string why;
   if (!options.IsValid(dt, &why)) throw std::invalid_argument("derivation: " + why);
@@ -106,11 +113,11 @@ Derivatives derive(const std::vector<double>& position, double dt, const Derivat
                                                        std::to_string(position.size()));
   Derivatives out;
   out.v = differentiate(position, dt, options.difference);
-  butterworth_zero_phase(&out.v, dt, options.order, options.cutoff_hz);
+  low_pass(&out.v, dt, options);
   out.a = differentiate(out.v, dt, options.difference);
-  butterworth_zero_phase(&out.a, dt, options.order, options.cutoff_hz);
+  low_pass(&out.a, dt, options);
   out.j = differentiate(out.a, dt, options.difference);
-  butterworth_zero_phase(&out.j, dt, options.order, options.cutoff_hz);
+  low_pass(&out.j, dt, options);
   return out;
 }
 

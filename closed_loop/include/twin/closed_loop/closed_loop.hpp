@@ -108,6 +108,18 @@ struct ClosedLoopResult {
   std::string max_limit;                 // which axis and limit that was
   double jerk_rms = 0;                   // deg or mm per s^3, the commands' (differences) until the target, largest axis
   int fallbacks = 0;                     // cycles a planner with a fallback took it (ceres-horizon)
+  // Thesis planners on a recorded profile (first moving axis): where the run
+  // went, to explain tables 4-1 and 4-2. How far the command was behind the
+  // profile (deg or mm, along the motion) when the profile reached its cruise and
+  // when it began to brake (the end offset is the third figure); for a run that
+  // failed, the profile's phase then and the snap interval (KUKA units/s^4,
+  // along the motion) the velocity look-ahead (4-3f/g) needed against the
+  // input bounds (4-6), |u| <= allowed.
+  struct ThesisTrail {
+    double lag_at_cruise = 0, lag_at_braking = 0;
+    std::string failed_in;  // "accelerating", "cruising", "braking"; empty if it did not fail
+    double needed_lower = 0, needed_upper = 0, allowed = 0;
+  } thesis;
   double cycle_us_p50 = 0, cycle_us_p99 = 0, cycle_us_max = 0;  // planner step incl. bounds
   std::vector<double> cycle_us;          // every cycle's, for pooled percentiles
   int cycles = 0;
@@ -197,6 +209,8 @@ class StreamingPlanner {
   double ptp_time() const { return motion_.ptp_time; }  // 0 without the twin
   const std::vector<double>& cycle_us() const { return cycle_us_; }
   int fallbacks() const { return fallbacks_; }  // OutputParameter::fell_back, counted
+  const planner::Planner& planner() const;
+  const PlannedMotion& motion() const { return motion_; }
 
  private:
   struct Parts;

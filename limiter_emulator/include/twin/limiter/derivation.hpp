@@ -18,6 +18,11 @@ struct DerivationOptions {
   Difference difference = Difference::kForward;
   int order = 2;             // m in eq. 2-4; 0 disables the filter
   double cutoff_hz = 20.0;   // f0
+  // Eq. 2-4 read as the amplitude response: forward then backward, no lag. false:
+  // one causal pass, eq. 2-4 read as the power response |H|^2, the profile then
+  // lagging by the filter's group delay (about 11 ms at 20 Hz, order 2). The
+  // thesis does not say which it ran.
+  bool zero_phase = true;
   bool IsValid(double dt, std::string* why) const;
 };
 
