@@ -115,9 +115,10 @@ ClosedLoopResult::ThesisTrail thesis_trail(const StreamingPlanner& plan, const s
   size_t cruise = profile.size(), braking = 0;
   for (size_t i = 0; i < profile.size(); ++i)
     if (s * profile[i][axis].v >= 0.99 * peak) cruise = std::min(cruise, i), braking = i;
+  // commands[3 + k] is step k's, planned for sample k + 1; a run that ended
+  // before sample i has no lag there (0).
   auto lag_at = [&](size_t i) {
-    const size_t c = std::min(i + 2, commands.size() - 1);  // commands[3 + k] is step k's, planned for sample k + 1
-    return s * (profile[std::min(i, profile.size() - 1)][axis].q - commands[c][axis]) * unit;
+    return i + 2 < commands.size() && i < profile.size() ? s * (profile[i][axis].q - commands[i + 2][axis]) * unit : 0.0;
   };
   trail.lag_at_cruise = lag_at(cruise);
   trail.lag_at_braking = lag_at(braking);
@@ -333,7 +334,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   out.time_ratio = out.ptp_time > 0 && finished_at > 0 ? out.time_to_target / out.ptp_time : 0;
   out.jerk_rms = command_jerk_rms(commands, axes, finished_at > 0 ? finished_at : out.cycles);
   out.fallbacks = plan.fallbacks();
-  if (recorded_duration) out.thesis = thesis_trail(plan, commands, axes[0]);
+  if (recorded_duration && out.stops.empty()) out.thesis = thesis_trail(plan, commands, axes[0]);
   trace_commands(commands, target, traced, judge, &out);
   trace_braking(braking, target, traced, executed_cycles, judge, &out);
   const Percentiles p = percentiles(cycle_us);

@@ -114,7 +114,8 @@ struct ClosedLoopResult {
   // when it began to brake (the end offset is the third figure); for a run that
   // failed, the profile's phase then and the snap interval (KUKA units/s^4,
   // along the motion) the velocity look-ahead (4-3f/g) needed against the
-  // input bounds (4-6), |u| <= allowed.
+  // input bounds (4-6), |u| <= allowed. All 0 for a run the monitor stopped, and a
+  // lag is 0 where the run ended before it.
   struct ThesisTrail {
     double lag_at_cruise = 0, lag_at_braking = 0;
     std::string failed_in;  // "accelerating", "cruising", "braking"; empty if it did not fail
