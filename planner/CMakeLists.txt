@@ -19,9 +19,10 @@ add_library(twin_thesis_planners src/thesis_planners.cpp)
 target_link_libraries(twin_thesis_planners PUBLIC twin_planner PRIVATE Ceres::ceres)
 twin_install(twin_thesis_planners thesis_planners thesis_planners NO_HEADERS)
 
-# Ours on Ceres: a receding horizon on safe-brake's path, safe-brake its fallback;
-# installed in the Ceres part (thesis_planners), beside the thesis's.
-add_library(twin_ceres_horizon src/ceres_horizon.cpp)
+# Ours on Ceres: a receding horizon on safe-brake's path, safe-brake its fallback,
+# and after a moving target, follow its fallback; installed in the Ceres part
+# (thesis_planners), beside the thesis's.
+add_library(twin_ceres_horizon src/ceres_horizon.cpp src/ceres_follow.cpp)
 target_link_libraries(twin_ceres_horizon PUBLIC twin_planner PRIVATE Ceres::ceres)
 twin_install(twin_ceres_horizon ceres_horizon thesis_planners NO_HEADERS)
 
@@ -40,4 +41,7 @@ target_link_libraries(following_monitor_test PRIVATE twin_planner)
 
 twin_add_test(ceres_horizon_test tests/ceres_horizon_test.cpp)
 target_link_libraries(ceres_horizon_test PRIVATE twin_ceres_horizon)
+
+twin_add_test(ceres_follow_test tests/ceres_follow_test.cpp)
+target_link_libraries(ceres_follow_test PRIVATE twin_ceres_horizon)
 endif()

@@ -67,8 +67,8 @@ void register_bench(CLI::App& app) {
                 "also time training every model on the whole grid of each axis, and single predictions");
   cmd->add_flag("--planner", o->planner,
                 "also time safe-brake's cycle (bounds included) in closed loop: the test split's single-axis motions, "
-                "and 7-axis motions; and follow's after the --streams");
-  cmd->add_option("--streams", o->streams, "--planner: target streams (*.csv) for follow")->capture_default_str();
+                "and 7-axis motions; and follow's and ceres-horizon's after the --streams");
+  cmd->add_option("--streams", o->streams, "--planner: target streams (*.csv) to follow")->capture_default_str();
   cmd->add_flag("--rsi", o->rsi,
                 "also time the RSI client's cycle over loopback UDP: receive, parse, plan, write, send (A1, the 8 test "
                 "split motions)");

@@ -12,7 +12,8 @@ namespace twin::app {
 
 void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) {
   add_mode_option(cmd, "--planner", &spec->planner, [](const std::string& t) { return parse_planner(t); },
-                  "safe-brake (ours), ceres-horizon, follow (a target that moves), thesis-one-step or thesis-horizon")
+                  "safe-brake (ours), ceres-horizon, follow (a target that moves: the default there), thesis-one-step or "
+                  "thesis-horizon")
       ->default_str(to_string(spec->planner));
   add_mode_option(cmd, "--bounds", &spec->bounds, [](const std::string& t) { return parse_bounds(t); },
                   "oracle (the recorded 100 % profile / the reference Limiter), artificial (predicted from the "
@@ -41,11 +42,12 @@ void add_closed_loop_options(CLI::App* cmd, ClosedLoopSpec* spec, bool with_q2) 
 
 namespace {
 
-void plan_stream(const CLI::App* cmd, const ClosedLoopSpec& spec, const std::string& file, const std::string& trace, bool json) {
-  for (const char* option : {"--joint", "--target", "--program", "--recording", "--planner", "--q2"})
+void plan_stream(const CLI::App* cmd, ClosedLoopSpec spec, const std::string& file, const std::string& trace, bool json) {
+  for (const char* option : {"--joint", "--target", "--program", "--recording", "--q2"})
     if (cmd->count(option) > 0)
       throw std::invalid_argument(std::string(option) + ": not with --target-stream (the stream names its axes and "
-                                  "targets; the planner is follow)");
+                                  "targets)");
+  if (cmd->count("--planner") == 0) spec.planner = PlannerKind::kFollow;
   const nlohmann::json summary = closed_loop::plan_target_stream(models::load_default_robot(), file, spec, trace);
   std::printf("%s", json ? (summary.dump() + "\n").c_str() : closed_loop::describe_target_stream(summary).c_str());
 }

@@ -111,6 +111,7 @@ void register_drive(CLI::App& app) {
       if (!o->stream.empty() && (cmd->count("--joint") || cmd->count("--target")))
         throw std::invalid_argument("--joint, --target: not with --target-stream (the stream names its axes and targets)");
       take_motion(o->motion, &o->run.spec);
+      if (!o->stream.empty() && cmd->count("--planner") == 0) o->run.spec.planner = PlannerKind::kFollow;
       closed_loop::drive_on_twin(&o->run, o->program, o->stream);
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;

@@ -225,24 +225,28 @@ nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSp
       pool_cycles(robot, spec, seven_axes);
     }
   };
-  std::vector<double> one_axis, seven_axes, following, horizon_one, horizon_seven;
+  std::vector<double> one_axis, seven_axes, following, horizon_one, horizon_seven, horizon_streams;
   streaming(app::PlannerKind::kSafeBrake, &one_axis, &seven_axes);
   streaming(app::PlannerKind::kCeresHorizon, &horizon_one, &horizon_seven);
-  // follow after the shipped target streams, from the pose they are written for.
+  // follow, and ceres-horizon on it, after the shipped target streams, from the
+  // pose they are written for.
   std::vector<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(streams))
     if (entry.path().extension() == ".csv") files.push_back(entry.path().string());
   if (files.empty()) throw std::invalid_argument("--streams " + streams + ": no .csv target stream there");
   std::sort(files.begin(), files.end());
-  for (const std::string& file : files) {
-    ClosedLoopSpec spec = base;
-    spec.motion.start_pose_kuka = {0, -90, 90, 0, -90, 0, -4000};
-    const closed_loop::TargetStreamResult r =
-        closed_loop::run_target_stream(robot, spec, closed_loop::read_target_stream(robot, file));
-    following.insert(following.end(), r.loop.cycle_us.begin(), r.loop.cycle_us.end());
-  }
+  for (const auto& [kind, pool] : {std::pair{app::PlannerKind::kFollow, &following},
+                                   std::pair{app::PlannerKind::kCeresHorizon, &horizon_streams}})
+    for (const std::string& file : files) {
+      ClosedLoopSpec spec = base;
+      spec.planner = kind;
+      spec.motion.start_pose_kuka = {0, -90, 90, 0, -90, 0, -4000};
+      const closed_loop::TargetStreamResult r =
+          closed_loop::run_target_stream(robot, spec, closed_loop::read_target_stream(robot, file));
+      pool->insert(pool->end(), r.loop.cycle_us.begin(), r.loop.cycle_us.end());
+    }
   const Percentiles a = percentiles(one_axis), b = percentiles(seven_axes), c = percentiles(following);
-  const Percentiles d = percentiles(horizon_one), e = percentiles(horizon_seven);
+  const Percentiles d = percentiles(horizon_one), e = percentiles(horizon_seven), f = percentiles(horizon_streams);
   if (report) {
     std::fprintf(report, "safe-brake cycle incl. bounds, 1 axis (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  one_axis.size(), a.p50, a.p99, a.max);
@@ -255,6 +259,9 @@ nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSp
     std::fprintf(report,
                  "follow cycle incl. bounds, %zu target streams (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
                  files.size(), following.size(), c.p50, c.p99, c.max);
+    std::fprintf(report,
+                 "ceres-horizon cycle incl. bounds, %zu target streams (%zu cycles): p50 %.1f us  p99 %.1f us  max %.1f us\n",
+                 files.size(), horizon_streams.size(), f.p50, f.p99, f.max);
   }
   return {{"one_axis", {{"cycles", one_axis.size()}, {"p50_us", a.p50}, {"p99_us", a.p99}, {"max_us", a.max}}},
           {"seven_axes", {{"cycles", seven_axes.size()}, {"p50_us", b.p50}, {"p99_us", b.p99}, {"max_us", b.max}}},
@@ -262,7 +269,9 @@ nlohmann::json planner(const models::RobotDescription& robot, const ClosedLoopSp
           {"ceres_horizon_one_axis",
            {{"cycles", horizon_one.size()}, {"p50_us", d.p50}, {"p99_us", d.p99}, {"max_us", d.max}}},
           {"ceres_horizon_seven_axes",
-           {{"cycles", horizon_seven.size()}, {"p50_us", e.p50}, {"p99_us", e.p99}, {"max_us", e.max}}}};
+           {{"cycles", horizon_seven.size()}, {"p50_us", e.p50}, {"p99_us", e.p99}, {"max_us", e.max}}},
+          {"ceres_horizon_streams",
+           {{"cycles", horizon_streams.size()}, {"p50_us", f.p50}, {"p99_us", f.p99}, {"max_us", f.max}}}};
 }
 
 nlohmann::json rsi(const models::RobotDescription& robot, const ClosedLoopSpec& base,

@@ -70,20 +70,10 @@ std::vector<planner::State> record_profile(const models::RobotDescription& robot
 // then the brakes hold, and the servo settles, for 100 ms more.
 constexpr int kMaxBrakingCycles = 2000, kHeldCycles = 25;
 
-// The commands' jerk (third differences, as a monitor takes them) over the first
-// `cycles` commands, RMS per axis, the largest: the smoothness planners compete on.
+// The largest axis's: the smoothness planners compete on.
 double command_jerk_rms(const std::vector<JointVector>& commands, const std::vector<int>& axes, int cycles) {
-  const size_t end = std::min(commands.size(), static_cast<size_t>(cycles) + 3);
   double worst = 0;
-  for (int axis : axes) {
-    double sum = 0;
-    for (size_t k = 3; k < end; ++k) {
-      const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
-                        commands[k - 3][axis]) / (kCycle * kCycle * kCycle);
-      sum += j * j;
-    }
-    if (end > 3) worst = std::max(worst, std::sqrt(sum / (end - 3)) * models::kuka_per_si(axis));
-  }
+  for (int axis : axes) worst = std::max(worst, axis_jerk_rms(commands, axis, cycles));
   return worst;
 }
 
@@ -96,6 +86,17 @@ TraceAxis trace_axis(int axis, const sim::AxisSetpoint& state, double q_measured
 }
 
 }  // namespace
+
+double axis_jerk_rms(const std::vector<JointVector>& commands, int axis, int cycles) {
+  const size_t end = std::min(commands.size(), static_cast<size_t>(cycles) + 3);
+  double sum = 0;
+  for (size_t k = 3; k < end; ++k) {
+    const double j = (commands[k][axis] - 3 * commands[k - 1][axis] + 3 * commands[k - 2][axis] -
+                      commands[k - 3][axis]) / (kCycle * kCycle * kCycle);
+    sum += j * j;
+  }
+  return end > 3 ? std::sqrt(sum / (end - 3)) * models::kuka_per_si(axis) : 0;
+}
 
 // The executed command stream against the true limits, as the monitor sees it
 // without its jitter: a row per command from the fourth on, its v, a, j the

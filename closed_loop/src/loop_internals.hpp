@@ -28,6 +28,11 @@ struct TwinCell {
 // motion->owner); nothing for the other bounds.
 void attach_oracle(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion* motion);
 
+// The commands' jerk (third differences, as a monitor takes them) on `axis` over
+// the first `cycles` commands after the three the stream starts with, RMS, deg
+// or mm per s^3.
+double axis_jerk_rms(const std::vector<models::JointVector>& commands, int axis, int cycles);
+
 // The controller's setpoint at the end of each cycle while it brakes after a stop.
 using BrakingRows = std::vector<std::array<sim::AxisSetpoint, models::kAxes>>;
 

@@ -16,6 +16,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
+#include "twin/planner/ceres_follow.hpp"
 #include "twin/planner/ceres_horizon.hpp"
 #include "twin/planner/safe_brake.hpp"
 #include "twin/planner/target_follower.hpp"
@@ -148,18 +149,34 @@ void set_thesis_options(const std::string& text, planner::ThesisOptions* o) {
 
 }  // namespace
 
-std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
-  if (spec.planner == PlannerKind::kFollow) {
-    planner::FollowerOptions o;
-    o.margin = spec.margin;
-    for (int i = 0; i < kAxes; ++i) {
-      o.lower[i] = robot ? robot->axes[i].lower : -1e9;
-      o.upper[i] = robot ? robot->axes[i].upper : 1e9;
-    }
-    std::string why;
-    if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
-    return std::make_unique<planner::TargetFollower>(o);
+namespace {
+
+planner::FollowerOptions follower_options(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
+  planner::FollowerOptions o;
+  o.margin = spec.margin;
+  for (int i = 0; i < kAxes; ++i) {
+    o.lower[i] = robot ? robot->axes[i].lower : -1e9;
+    o.upper[i] = robot ? robot->axes[i].upper : 1e9;
   }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("--margin: " + why);
+  return o;
+}
+
+}  // namespace
+
+std::unique_ptr<planner::Planner> make_planner(const ClosedLoopSpec& spec, const models::RobotDescription* robot) {
+  if (spec.moving_target && spec.planner == PlannerKind::kCeresHorizon) {
+    planner::CeresFollowOptions o;
+    o.follow = follower_options(spec, robot);
+    if (spec.jerk_weight >= 0) o.jerk_weight = spec.jerk_weight;
+    std::string why;
+    if (!o.IsValid(&why)) throw std::invalid_argument("--jerk-weight: " + why);
+    return std::make_unique<planner::CeresFollowPlanner>(o);
+  }
+  if (spec.moving_target && spec.jerk_weight >= 0)
+    throw std::invalid_argument("--jerk-weight: only with --planner ceres-horizon");
+  if (spec.planner == PlannerKind::kFollow) return std::make_unique<planner::TargetFollower>(follower_options(spec, robot));
   if (spec.planner == PlannerKind::kSafeBrake || spec.planner == PlannerKind::kCeresHorizon) {
     planner::SafeBrakeOptions o;
     o.margin = spec.margin;
@@ -281,7 +298,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
     : parts_(std::make_unique<Parts>()), motion_(std::move(motion)) {
   Parts& p = *parts_;
   p.plan = make_planner(spec, &robot);
-  p.follows = spec.planner == PlannerKind::kFollow;
+  p.follows = spec.planner == PlannerKind::kFollow || spec.moving_target;
   const bool ours = plans_from_limits(spec.planner);
   const models::Payload payload = sim::declared_payload(spec.motion);
   const JointVector& start_ = motion_.start;

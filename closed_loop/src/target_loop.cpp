@@ -46,6 +46,15 @@ double settle_time(const std::vector<double>& t, const std::vector<JointVector>&
   return 0;
 }
 
+// A moving target's planner: follow, or ceres-horizon on it; its options checked.
+void take_moving_target(app::ClosedLoopSpec* spec) {
+  if (spec->planner != app::PlannerKind::kFollow && spec->planner != app::PlannerKind::kCeresHorizon)
+    throw std::invalid_argument(std::string("--planner ") + app::to_string(spec->planner) +
+                                ": not with --target-stream (a moving target is followed by follow or ceres-horizon)");
+  spec->moving_target = true;
+  app::validate(*spec);
+}
+
 }  // namespace
 
 planner::TargetStream read_target_stream(const models::RobotDescription& robot, const std::string& path) {
@@ -56,8 +65,7 @@ planner::TargetStream read_target_stream(const models::RobotDescription& robot, 
 
 app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::ClosedLoopSpec* spec,
                                  const planner::TargetStream& stream) {
-  spec->planner = app::PlannerKind::kFollow;
-  app::validate(*spec);
+  take_moving_target(spec);
   app::PlannedMotion motion;
   motion.start = stream_start(robot, spec, stream);
   motion.target = stream.farthest_from(motion.start);
@@ -82,6 +90,7 @@ TargetStreamResult run_target_stream(const models::RobotDescription& robot, app:
   sim::RsiController& controller = *cell.controller;
 
   TargetStreamResult r;
+  r.planner = app::to_string(spec.planner);
   r.axes = stream.axes;
   r.target_stop_s = stream.end_time();
   app::ClosedLoopResult& out = r.loop;
@@ -162,6 +171,14 @@ TargetStreamResult run_target_stream(const models::RobotDescription& robot, app:
     out.final_error = std::max(out.final_error, kuka_error(axis, out.final_position[axis], final_target[axis]));
     out.final_command_error = std::max(out.final_command_error, kuka_error(axis, command[axis], final_target[axis]));
   }
+  out.fallbacks = plan.fallbacks();
+  out.jerk_rms = 0;
+  // Until the target, as one motion's: the rest held after it would dilute it.
+  const int until = plan.finished_at() > 0 ? plan.finished_at() : static_cast<int>(executed_commands.size());
+  for (size_t i = 0; i < stream.axes.size(); ++i) {
+    r.per_axis[i].jerk_rms = app::axis_jerk_rms(commands, stream.axes[i], until);
+    out.jerk_rms = std::max(out.jerk_rms, r.per_axis[i].jerk_rms);
+  }
   out.cycles = static_cast<int>(plan.cycle_us().size());
   out.cycle_us = plan.cycle_us();
   const app::Percentiles p = app::percentiles(out.cycle_us);
@@ -172,6 +189,7 @@ TargetStreamResult run_target_stream(const models::RobotDescription& robot, app:
 nlohmann::json target_stream_json(const TargetStreamResult& r) {
   nlohmann::json s = closed_loop_json(r.loop);
   for (const char* unused : {"time_to_target", "ptp_time", "time_ratio"}) s.erase(unused);
+  s["planner"] = r.planner;
   s["settled"] = r.settled;
   s["target_stop_s"] = r.target_stop_s;
   s["settle_tolerance"] = kSettleTolerance;
@@ -185,32 +203,35 @@ nlohmann::json target_stream_json(const TargetStreamResult& r) {
                          {"measured_error_max", a.measured_max},
                          {"settle_command_s", a.settle_command_s},
                          {"settle_measured_s", a.settle_measured_s},
-                         {"settle_bound_s", a.bound_s}});
+                         {"settle_bound_s", a.bound_s},
+                         {"jerk_rms", a.jerk_rms}});
   }
   return s;
 }
 
 std::string describe_target_stream(const nlohmann::json& s) {
   char line[512];
-  std::snprintf(line, sizeof line, "plan: follow after a moving target: %s, %zu stops; the target stops at %.3f s\n",
-                s["settled"].get<bool>() ? "settled" : "NOT settled", s["stops"].get<size_t>(),
-                s["target_stop_s"].get<double>());
+  std::snprintf(line, sizeof line, "plan: %s after a moving target: %s, %zu stops; the target stops at %.3f s\n",
+                s["planner"].get<std::string>().c_str(), s["settled"].get<bool>() ? "settled" : "NOT settled",
+                s["stops"].get<size_t>(), s["target_stop_s"].get<double>());
   std::string text = line;
   for (const nlohmann::json& stop : s["stop_reasons"]) text += "  stop: " + stop.get<std::string>() + "\n";
   for (const nlohmann::json& a : s["axes"]) {
     std::snprintf(line, sizeof line,
                   "  %s: error while it moves rms %.3f max %.3f (measured rms %.3f max %.3f); settled within %g %.3f s "
-                  "after it stopped (measured %.3f s; time-optimal bound %.3f s)\n",
+                  "after it stopped (measured %.3f s; time-optimal bound %.3f s); command jerk rms %.1f\n",
                   a["axis"].get<std::string>().c_str(), a["command_error_rms"].get<double>(),
                   a["command_error_max"].get<double>(), a["measured_error_rms"].get<double>(),
                   a["measured_error_max"].get<double>(), s["settle_tolerance"].get<double>(),
                   a["settle_command_s"].get<double>(), a["settle_measured_s"].get<double>(),
-                  a["settle_bound_s"].get<double>());
+                  a["settle_bound_s"].get<double>(), a["jerk_rms"].get<double>());
     text += line;
   }
   std::snprintf(line, sizeof line,
-                "  largest |v|,|a|,|j| over the true limit %.4f (%s); planner step p50 %.1f us p99 %.1f us max %.1f us\n",
+                "  largest |v|,|a|,|j| over the true limit %.4f (%s); fallbacks %d of %d cycles; planner step p50 "
+                "%.1f us p99 %.1f us max %.1f us\n",
                 s["max_limit_ratio"].get<double>(), s["max_limit"].get<std::string>().c_str(),
+                s["fallbacks"].get<int>(), s["cycles"].get<int>(),
                 s["cycle_us_p50"].get<double>(), s["cycle_us_p99"].get<double>(), s["cycle_us_max"].get<double>());
   return text + line;
 }
@@ -219,7 +240,7 @@ nlohmann::json plan_target_stream(const models::RobotDescription& robot, const s
                                   const app::ClosedLoopSpec& spec, const std::string& trace) {
   const planner::TargetStream stream = read_target_stream(robot, file);
   app::ClosedLoopSpec follow = spec;
-  follow.planner = app::PlannerKind::kFollow;
+  take_moving_target(&follow);  // before any model is trained
   follow.motion.joints = stream.axes;
   require_models(follow);
   const TargetStreamResult r = run_target_stream(robot, follow, stream);

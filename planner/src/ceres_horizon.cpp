@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "constant_jerk.hpp"
+#include "jerk_horizon.hpp"
 
 namespace twin::planner {
 namespace {
@@ -20,29 +20,34 @@ double hinge(double x) { return x > 0 ? x : 0; }
 
 }  // namespace
 
-bool CeresHorizonOptions::IsValid(std::string* why) const {
-  std::string sb;
+const char* HorizonOptions::problem() const {
   // No iteration at all would propose the warm start again and again: at rest,
   // a jerk of 0 is viable for ever.
-  const char* problem = horizon < 1 || horizon > 200                          ? "horizon: expected 1..200"
-                        : !(jerk_weight >= 0 && std::isfinite(jerk_weight))   ? "jerk_weight: expected >= 0"
-                        : max_iterations < 1                                  ? "max_iterations: expected >= 1"
-                        : !(constraint_margin >= 0 && constraint_margin < 0.5) ? "constraint_margin: expected 0..0.5"
-                        : !(braking_margin >= 0 && braking_margin <= 10)     ? "braking_margin: expected 0..10"
-                        : !(penalty_weight >= 0 && std::isfinite(penalty_weight)) ? "penalty_weight: expected >= 0"
-                        : !safe_brake.IsValid(&sb)                             ? "safe_brake: "
-                                                                               : nullptr;
+  return horizon < 1 || horizon > 200                                 ? "horizon: expected 1..200"
+         : !(jerk_weight >= 0 && std::isfinite(jerk_weight))          ? "jerk_weight: expected >= 0"
+         : max_iterations < 1                                         ? "max_iterations: expected >= 1"
+         : !(constraint_margin >= 0 && constraint_margin < 0.5)       ? "constraint_margin: expected 0..0.5"
+         : !(penalty_weight >= 0 && std::isfinite(penalty_weight))    ? "penalty_weight: expected >= 0"
+                                                                      : nullptr;
+}
+
+bool CeresHorizonOptions::IsValid(std::string* why) const {
+  std::string sb;
+  const char* problem = HorizonOptions::problem();
+  if (!problem) {
+    problem = !(braking_margin >= 0 && braking_margin <= 10) ? "braking_margin: expected 0..10"
+              : !safe_brake.IsValid(&sb)                      ? "safe_brake: "
+                                                              : nullptr;
+  }
   if (problem && why) *why = std::string(problem) + sb;
   return problem == nullptr;
 }
 
-// The horizon's state and the one cost function over all its jerks: every state
-// is linear in the jerks, so the Jacobian is written out (no autodiff, nothing
-// allocated in Evaluate).
+// The horizon's state and the one cost function over all its jerks (jerk_horizon.hpp).
 struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
   Problem(const CeresHorizonOptions& o, const SafeBrakePlanner& sb)
-      : n(o.horizon), options(o), safe_brake(sb), u(n, 0.0), effect(n), v_lim(n), a_pos(n), a_neg(n), j_lim(n), j_level(n),
-        s(n), v(n), a(n), problem(ProblemOptions()) {
+      : n(o.horizon), options(o), safe_brake(sb), u(n, 0.0), horizon(n), v_lim(n), a_pos(n), a_neg(n), j_lim(n),
+        j_level(n), s(horizon.q), v(horizon.v), a(horizon.a), problem(ProblemOptions()) {
     set_num_residuals(kPerStep * n);
     mutable_parameter_block_sizes()->push_back(n);
     problem.AddResidualBlock(this, nullptr, u.data());
@@ -51,13 +56,7 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
       problem.SetParameterLowerBound(u.data(), k, -1);
       problem.SetParameterUpperBound(u.data(), k, 1);
     }
-    solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    solver.max_num_iterations = o.max_iterations;
-    solver.logging_type = ceres::SILENT;
-    solver.minimizer_progress_to_stdout = false;
-    solver.num_threads = 1;
-    solver.function_tolerance = 1e-8;
-    solver.parameter_tolerance = 1e-10;
+    solver = detail::horizon_solver(o.max_iterations);
   }
   static ceres::Problem::Options ProblemOptions() {
     ceres::Problem::Options p;
@@ -65,24 +64,10 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
     return p;
   }
 
-  void set_cycle(double t) {
-    dt = t;
-    // effect[m]: the state m cycles after a unit jerk held for one cycle.
-    detail::JerkState x = detail::advance({0, 0, 0}, 1, dt);
-    for (int m = 0; m < n; ++m) {
-      effect[m] = {x.q, x.v, x.a};
-      x = detail::advance(x, 0, dt);
-    }
-  }
+  void set_cycle(double t) { horizon.set_cycle(t), dt = t; }
 
   // From the path state, under jerks u: the states after each cycle.
-  void roll_out(const double* jerks) const {
-    detail::JerkState x{x0.s, x0.v, x0.a};
-    for (int k = 0; k < n; ++k) {
-      x = detail::advance(x, jerks[k], dt);
-      s[k] = x.q, v[k] = x.v, a[k] = x.a;
-    }
-  }
+  void roll_out(const double* jerks) const { horizon.roll_out({x0.s, x0.v, x0.a}, jerks); }
 
   // Braking's overshoot past "a cycle's travel before the target" (1 +
   // braking_margin cycles, at the speed it has: a margin that vanishes at rest
@@ -99,13 +84,7 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
     double* jac = jacobians ? jacobians[0] : nullptr;
     if (jac) std::fill(jac, jac + num_residuals() * n, 0.0);
     // Row `row` gets d/du_i of (cs s_k + cv v_k + ca a_k) for i <= k.
-    const auto chain = [&](int row, int k, double cs, double cv, double ca) {
-      if (!jac) return;
-      for (int i = 0; i <= k; ++i) {
-        const std::array<double, 3>& e = effect[k - i];
-        jac[row * n + i] = cs * e[0] + cv * e[1] + ca * e[2];
-      }
-    };
+    const auto chain = [&](int row, int k, double cs, double cv, double ca) { horizon.chain(jac, row, k, cs, cv, ca); };
     for (int k = 0; k < n; ++k) {
       double* rk = r + kPerStep * k;
       const int row = kPerStep * k;
@@ -146,9 +125,9 @@ struct CeresHorizonPlanner::Problem final : public ceres::CostFunction {
   double dt = 0.004;
   SafeBrakePlanner::PathPoint x0{0, 0, 0};
   std::vector<double> u;  // the parameter block: the horizon's jerks
-  std::vector<std::array<double, 3>> effect;
+  detail::JerkHorizon horizon;
   std::vector<double> v_lim, a_pos, a_neg, j_lim, j_level;  // along the predicted horizon
-  mutable std::vector<double> s, v, a;
+  std::vector<double>&s, &v, &a;  // the horizon's last roll-out
   ceres::Problem problem;
   ceres::Solver::Options solver;
   ceres::Solver::Summary summary;
@@ -218,8 +197,7 @@ Result CeresHorizonPlanner::step(const InputParameter& input, BoundsSource& boun
   const Result r = safe_brake_.step(input, bounds, proposal, out, &taken);
   if (!taken) ++fallbacks_;
   // The warm start: the solution a cycle on.
-  std::rotate(p.u.begin(), p.u.begin() + 1, p.u.end());
-  p.u[p.n - 1] = p.n > 1 ? p.u[p.n - 2] : 0;
+  detail::shift_warm_start(&p.u);
   out->iterations = iterations;
   out->fell_back = !taken;
   out->cost = solved ? p.summary.final_cost : 0;

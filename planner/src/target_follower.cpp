@@ -107,14 +107,10 @@ double lowest_stop(double q, double v, double a, const AxisPlanLimits& l, double
   return -stop_up(-q, -v, -a, l.j, l.a_pos, duration);
 }
 
-namespace {
-// Where braking now brings the axis to rest, in the direction it moves (once a
-// positive or negative acceleration is ramped out), and how long that takes.
-double stop_ahead(const AxisState& x, const AxisPlanLimits& l, double* duration = nullptr) {
+double stop_ahead(const AxisState& x, const AxisPlanLimits& l, double* duration) {
   return x.v + x.a * std::abs(x.a) / (2 * l.j) >= 0 ? highest_stop(x.q, x.v, x.a, l, duration)
                                                      : lowest_stop(x.q, x.v, x.a, l, duration);
 }
-}  // namespace
 
 double time_optimal_to_rest(const AxisState& x, double target, const AxisPlanLimits& l, double tolerance) {
   constexpr double kStep = 1e-5, kLongest = 60;
@@ -179,6 +175,7 @@ Result TargetFollower::begin(const InputParameter& input) {
   begun_ = true;
   limits_known_ = false;
   have_last_target_ = false;
+  held_ = {}, landed_at_rest_ = {};
   fast_ = {};
   landing_cycles_ = search_cycles_ = 0;
   return Result::kWorking;
@@ -315,7 +312,7 @@ double TargetFollower::choose_jerk(int axis, const AxisState& x, double target, 
   return search_jerk(axis, x, ahead);
 }
 
-Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
+Result TargetFollower::prepare(const InputParameter& input, BoundsSource& bounds) {
   if (!begun_ || !(input.cycle > 0) || std::abs(input.cycle - cycle_) > 1e-12) return Result::kInvalidInput;
   for (int i = 0; i < kAxes; ++i) {
     const AxisState& x = input.current[i];
@@ -323,35 +320,71 @@ Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, O
       return Result::kInvalidInput;
   }
   if (const Result r = read_limits(input.current, bounds); r != Result::kWorking) return r;
+  for (int i = 0; i < kAxes; ++i) {
+    if (!moving_[i]) continue;
+    const double target =
+        std::clamp(input.target[i], options_.lower[i] + options_.clearance, options_.upper[i] - options_.clearance);
+    double target_velocity = have_last_target_ ? (target - last_target_[i]) / cycle_ : 0;
+    if (std::abs(target_velocity) > limits_[i].v) target_velocity = 0;  // a jump: faster than the axis may go
+    held_[i] = have_last_target_ && target == last_target_[i];
+    last_target_[i] = target;
+    aim_[i] = {target, target_velocity};
+  }
+  have_last_target_ = true;
+  return Result::kWorking;
+}
+
+bool TargetFollower::viable(int axis, const AxisState& x, double jerk) const {
+  const AxisPlanLimits& l = limits_[axis];
+  constexpr double kRounding = 1 + 1e-9;
+  if (!std::isfinite(jerk) || std::abs(jerk) > l.j * kRounding) return false;
+  const Axis1 next = advance({x.q, x.v, x.a}, jerk, cycle_);
+  double v_low, v_high;
+  velocity_range({x.q, x.v, x.a}, jerk, cycle_, l.j, &v_low, &v_high);
+  const double clear = options_.clearance / 2 + std::abs(next.v) * cycle_;
+  return next.a <= l.a_pos * kRounding && next.a >= -l.a_neg * kRounding && v_low >= -l.v * kRounding &&
+         v_high <= l.v * kRounding && highest_stop(next.q, next.v, next.a, l) <= options_.upper[axis] - clear &&
+         lowest_stop(next.q, next.v, next.a, l) >= options_.lower[axis] + clear;
+}
+
+Result TargetFollower::apply(const InputParameter& input, const JointVector* proposed, OutputParameter* out,
+                             int* refused) {
   bool all_there = true;
   int landed_axes = 0;
+  if (refused) *refused = 0;
   for (int i = 0; i < kAxes; ++i) {
     const AxisState& x = input.current[i];
     if (!moving_[i]) {
       out->next[i] = {x.q, 0, 0, 0};
       continue;
     }
-    const double target =
-        std::clamp(input.target[i], options_.lower[i] + options_.clearance, options_.upper[i] - options_.clearance);
-    double target_velocity = have_last_target_ ? (target - last_target_[i]) / cycle_ : 0;
-    if (std::abs(target_velocity) > limits_[i].v) target_velocity = 0;  // a jump: faster than the axis may go
-    last_target_[i] = target;
+    const Aim& aim = aim_[i];
     bool landed = false;
-    const double jerk = choose_jerk(i, x, target, target_velocity, &landed);
+    double jerk = choose_jerk(i, x, aim.q, aim.v, &landed);
+    landed_at_rest_[i] = landed && aim.v == 0;
+    if (proposed && std::isfinite((*proposed)[i]) && !landed_at_rest_[i]) {
+      if (viable(i, x, (*proposed)[i])) jerk = (*proposed)[i], landed = false;
+      else if (refused) ++*refused;
+    }
     landed_axes += landed;
     const Axis1 next = advance({x.q, x.v, x.a}, jerk, cycle_);
     out->next[i] = {next.q, next.v, next.a, jerk};
     // On the target at rest to rounding: hold it exactly.
-    if (std::abs(next.q - target) < 1e-10 && std::abs(next.v) < 1e-9 && std::abs(next.a) < 1e-7)
-      out->next[i] = {target, 0, 0, 0};
+    if (std::abs(next.q - aim.q) < 1e-10 && std::abs(next.v) < 1e-9 && std::abs(next.a) < 1e-7)
+      out->next[i] = {aim.q, 0, 0, 0};
     else
       all_there = false;
   }
-  have_last_target_ = true;
   (landed_axes > 0 ? landing_cycles_ : search_cycles_) += 1;
   out->iterations = options_.search_steps;
   out->cost = 0;
+  out->fell_back = refused && *refused > 0;
   return all_there ? Result::kFinished : Result::kWorking;
+}
+
+Result TargetFollower::step(const InputParameter& input, BoundsSource& bounds, OutputParameter* out) {
+  if (const Result r = prepare(input, bounds); r != Result::kWorking) return r;
+  return apply(input, nullptr, out, nullptr);
 }
 
 }  // namespace twin::planner

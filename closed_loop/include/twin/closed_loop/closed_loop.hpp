@@ -60,6 +60,9 @@ struct ClosedLoopSpec {
   std::string thesis_options;
   double margin = 0.975;                 // safe-brake: share of the limits planned for
   double jerk_weight = -1;               // ceres-horizon's (< 0: its default)
+  // The target moves (a target stream, a sensor's): follow and ceres-horizon
+  // follow it (ceres-horizon then on follow, not on safe-brake's path).
+  bool moving_target = false;
   sim::RsiModeOptions rsi;               // latency, monitor jitter; seed from motion.seed
   int settle_cycles = 50;                // after the last command, before the final error
   // The axes the trace covers, motion.joints among them (empty: motion.joints): a

@@ -1,5 +1,5 @@
-// `twin plan --target-stream FILE`: the follow planner (planner/target_follower.hpp)
-// after a target that moves, in closed loop against the twin through the same
+// `twin plan --target-stream FILE`: the follow planner (planner/target_follower.hpp),
+// or ceres-horizon on it (planner/ceres_follow.hpp), after a target that moves, in closed loop against the twin through the same
 // RSI path as one motion, and what a tracking task is judged by: how far the
 // axes lag the target while it moves, and how soon they settle once it stops,
 // beside the fastest any planner could settle on this cell.
@@ -21,7 +21,9 @@ namespace twin::closed_loop {
 inline constexpr double kSettleTolerance = 1e-3;
 
 struct TargetStreamResult {
-  app::ClosedLoopResult loop;  // stops, the trace (its target column the stream's), limits, cycle times
+  std::string planner;         // follow or ceres-horizon
+  app::ClosedLoopResult loop;  // stops, the trace (its target column the stream's), limits, cycle times,
+                               // fallbacks, jerk_rms (the largest axis's)
   std::vector<int> axes;       // the stream's, in its order
   double target_stop_s = 0;    // when the target stops (the stream's last row)
   struct Axis {
@@ -37,6 +39,7 @@ struct TargetStreamResult {
     // (the larger of those at that pose and at the target, at rest): no planner
     // settles sooner on this cell.
     double bound_s = 0;
+    double jerk_rms = 0;  // the commands' (third differences), deg or mm per s^3, over the whole run
   };
   std::vector<Axis> per_axis;
   bool settled = false;        // every axis, and no stop
@@ -46,7 +49,8 @@ struct TargetStreamResult {
 // Throws std::invalid_argument naming the file and line.
 planner::TargetStream read_target_stream(const models::RobotDescription& robot, const std::string& path);
 // The motion a stream makes of spec: its axes and first target into spec.motion
-// (the start from --pose or --start-pose), the planner follow; the plan's target
+// (the start from --pose or --start-pose), spec.moving_target set; the planner
+// must be follow or ceres-horizon (else throws naming --planner); the plan's target
 // the stream's farthest, asked both ways (PlannedMotion::both_ways), and for
 // --bounds oracle the truth's Limiter. Throws naming the option.
 app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::ClosedLoopSpec* spec,
@@ -55,7 +59,8 @@ app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::Clo
 // its target at each cycle, final once its last row is past.
 app::TargetSource stream_target_source(std::shared_ptr<const planner::TargetStream> stream);
 // spec.motion gives the start pose (--pose or --start-pose), the tool, the truth
-// and the seed; its axes and target are the stream's. The planner is follow.
+// and the seed; its axes and target are the stream's. The planner is spec's
+// (follow or ceres-horizon).
 TargetStreamResult run_target_stream(const models::RobotDescription& robot, app::ClosedLoopSpec spec,
                                      const planner::TargetStream& stream);
 nlohmann::json target_stream_json(const TargetStreamResult& r);

@@ -41,18 +41,25 @@
 
 namespace twin::planner {
 
-struct CeresHorizonOptions {
+// What both receding horizons on Ceres take: this one, and the one after a
+// moving target (ceres_follow.hpp).
+struct HorizonOptions {
   int horizon = 16;            // cycles of jerk solved for (64 ms)
-  double jerk_weight = 0.01;   // on (u / J)^2 against the progress term
+  double jerk_weight = 0.01;   // on (u / J)^2 against the progress (tracking) term
   int max_iterations = 10;     // Ceres's cap per cycle
   // Share of the limits kept back in the problem, so that a penalty's
   // equilibrium lands inside the viability test rather than on its edge.
   double constraint_margin = 1e-3;
-  // The same for braking, in cycles of travel at the speed it has: a state on
+  double penalty_weight = 1e3;  // of the limit and terminal penalties
+  // What is wrong with them ("horizon: expected 1..200"), or nullptr.
+  const char* problem() const;
+};
+
+struct CeresHorizonOptions : HorizonOptions {
+  // The same as constraint_margin for braking, in cycles of travel at the speed it has: a state on
   // braking's very edge may have no viable jerk a cycle later (on a motion that
   // never reaches its velocity limit, the acceleration still ramping out).
   double braking_margin = 0.3;
-  double penalty_weight = 1e3;  // of the limit and terminal penalties
   SafeBrakeOptions safe_brake;  // the fallback, and the path's limits
   bool IsValid(std::string* why) const;
 };

@@ -61,6 +61,9 @@ struct AxisPlanLimits {
 // mirror image.
 double highest_stop(double q, double v, double a, const AxisPlanLimits& l, double* duration = nullptr);
 double lowest_stop(double q, double v, double a, const AxisPlanLimits& l, double* duration = nullptr);
+// Where braking now brings the axis to rest, in the direction it moves (once a
+// positive or negative acceleration is ramped out), and how long that takes.
+double stop_ahead(const AxisState& x, const AxisPlanLimits& l, double* duration = nullptr);
 
 // The time-optimal motion of one axis from `x` to rest at `target` under `l`
 // (no software limits): the follower's own policy in continuous time (10 us
@@ -87,6 +90,32 @@ class TargetFollower final : public Planner {
   long landing_cycles() const { return landing_cycles_; }
   long search_cycles() const { return search_cycles_; }
 
+  // What a planner built on follow (ceres-horizon after a moving target) asks, so
+  // that the two keep one braking model and one viability test. step() is
+  // prepare() and then apply() with no proposal.
+  struct Aim {
+    double q = 0, v = 0;  // an axis's target (clamped inside the software limits) and its speed (SI; 0: a jump)
+  };
+  // The first half of a cycle: checks the input, reads the limits, takes the targets.
+  Result prepare(const InputParameter& input, BoundsSource& bounds);
+  // The second half: on each moving axis `proposed[axis]` (a jerk, SI) where it is
+  // finite and viable, else follow's own jerk. An exact landing on a target at
+  // rest overrides a proposal and counts as taken; *refused counts the others not
+  // taken. Allocates nothing, never throws.
+  Result apply(const InputParameter& input, const JointVector* proposed, OutputParameter* out, int* refused);
+  // Whether a cycle of `jerk` from x keeps v, a and j within the limits, and the
+  // state after it a braking manoeuvre (jerk-limited, to rest) inside the
+  // software limits with a cycle's travel to spare: what keeps follow safe,
+  // whatever the target does. Valid after prepare().
+  bool viable(int axis, const AxisState& x, double jerk) const;
+  const Aim& aim(int axis) const { return aim_[axis]; }
+  const AxisPlanLimits& limits(int axis) const { return limits_[axis]; }
+  bool moving(int axis) const { return moving_[axis]; }
+  double cycle() const { return cycle_; }
+  // On its target at rest, or landing on it exactly, since the last cycle, and
+  // the target has not moved since: nothing is left to plan on that axis.
+  bool settling(int axis) const { return landed_at_rest_[axis] && held_[axis]; }
+
  private:
   Result read_limits(const State& state, BoundsSource& bounds);
   // target_velocity: how fast the target moves (SI), 0 for a target that jumps.
@@ -101,6 +130,8 @@ class TargetFollower final : public Planner {
   std::array<AxisPlanLimits, kAxes> limits_{};
   JointVector last_target_{};                 // the last cycle's (clamped) target
   bool have_last_target_ = false;
+  std::array<Aim, kAxes> aim_{};              // this cycle's, from prepare()
+  std::array<bool, kAxes> held_{}, landed_at_rest_{};
   bool begun_ = false, limits_known_ = false;
   long landing_cycles_ = 0, search_cycles_ = 0;
 };
