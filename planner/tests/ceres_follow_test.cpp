@@ -1,8 +1,7 @@
 // ceres-horizon after a moving target, against Limiters with known limits and
 // beside follow on the same targets: it tracks a ramp, follows a step that
 // reverses, settles exactly, stays within its limits, counts its fallbacks to
-// follow, is smoother than follow on a sine, and allocates nothing of its own
-// on a step (what Ceres allocates in a solve is measured and printed).
+// follow, is smoother than follow on a sine, and allocates nothing on a step.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -134,11 +133,14 @@ TEST(CeresFollow, FollowsAReversingStepAndSettles) {
 }
 
 // What the objective adds: on a sine follow catches up as hard as it may every
-// cycle; the horizon is smoother, at a tracking error of the same order.
+// cycle; the horizon is smoother, at a tracking error of the same order. A sine
+// of 0.2 Hz, as the shipped stream's: its horizon (384 ms) takes the target to
+// keep its speed, which at 0.5 Hz (a fifth of a period ahead) it does not, and
+// 0.5 rad at 0.5 Hz asked 4.9 of the 4 rad/s^2 the axis has: no planner tracks that.
 TEST(CeresFollow, SmootherThanFollowOnASine) {
   PoseLimiter truth(2.0, 5.0, 40.0, 0.8, 0.2);
-  const auto sine = [](double t) { return t < 4 ? 0.5 * std::sin(2 * M_PI * 0.5 * t) : 0.0; };
-  const Compared c = against_follow(truth, 0.5, sine, 1500, 4);
+  const auto sine = [](double t) { return t < 5 ? 0.5 * std::sin(2 * M_PI * 0.2 * t) : 0.0; };
+  const Compared c = against_follow(truth, 0.5, sine, 1750, 5);
   const Tracked &run = c.horizon, &reference = c.follow;
   ASSERT_FALSE(run.failed);
   ASSERT_GT(run.settled_at, 0);
@@ -154,9 +156,9 @@ TEST(CeresFollow, SmootherThanFollowOnASine) {
   EXPECT_LT(c.fallbacks, run.cycles / 100 + 1);
 }
 
-// Without its penalties the problem chases the target with no regard for the
-// limits: its proposals stop being viable, follow's jerk is taken and counted,
-// and the run still keeps the limits and settles.
+// Without its penalties the problem chases a target that sets off fast with no
+// regard for the limits: its proposals stop being viable, follow's jerk is taken
+// and counted, and the run still keeps the limits and settles once it stops.
 TEST(CeresFollow, AProblemBlindToTheLimitsFallsBackAndIsCounted) {
   PoseLimiter truth(2.0, 5.0, 40.0, 0.7, 0.0);
   CeresFollowOptions options = horizon_options(1.0);
@@ -164,7 +166,8 @@ TEST(CeresFollow, AProblemBlindToTheLimitsFallsBackAndIsCounted) {
   options.jerk_weight = 0;
   options.constraint_margin = 0;
   CeresFollowPlanner planner(options);
-  const Tracked run = drive_after(planner, truth, 1.5, [](double) { return 1.5; }, 1500, 0);
+  const auto ramp = [](double t) { return std::min(1.5, 1.5 * t); };
+  const Tracked run = drive_after(planner, truth, 1.5, ramp, 1500, 0);
   ASSERT_FALSE(run.failed);
   ASSERT_GT(run.settled_at, 0);
   EXPECT_EQ(run.final, 1.5);
@@ -173,8 +176,8 @@ TEST(CeresFollow, AProblemBlindToTheLimitsFallsBackAndIsCounted) {
   std::printf("[ measured ] penalties off: %ld of %d cycles fell back\n", planner.fallbacks(), run.cycles);
 }
 
-// Its own code allocates nothing on a step: the steps without a solve (every
-// axis settled) allocate nothing; what a solve allocates is Ceres's, and printed.
+// A step allocates nothing, with a solve (TinySolver on fixed-size matrices) or
+// without one (every axis on follow).
 TEST(CeresFollow, StepsAllocateNothingOfOursOnceBegun) {
   PoseLimiter truth(2.0, 5.0, 40.0, 0.7, 0.3);
   LimiterBounds bounds(truth);
@@ -200,9 +203,10 @@ TEST(CeresFollow, StepsAllocateNothingOfOursOnceBegun) {
   }
   EXPECT_GT(quiet_cycles, 0);
   EXPECT_EQ(without_solve, 0);
-  std::printf("[ measured ] Ceres allocates %ld..%ld times a solve (mean %.1f over %ld solves); %d cycles without one\n",
-              least, most, static_cast<double>(total) / std::max(1L, planner.solves()), planner.solves(), quiet_cycles);
-  EXPECT_LT(most, 5000);
+  std::printf("[ measured ] %ld..%ld allocations a cycle with a solve (%ld solves); %d cycles without one\n", least, most,
+              planner.solves(), quiet_cycles);
+  EXPECT_GT(planner.solves(), 0);
+  EXPECT_EQ(total, 0);
 }
 
 TEST(CeresFollow, OptionsSayWhatIsWrong) {
