@@ -85,6 +85,19 @@ std::string describe_plan(const app::ClosedLoopSpec& spec, const app::ClosedLoop
   text += line;
   std::snprintf(line, sizeof line, "  command jerk rms %.1f deg or mm/s^3; fallbacks %d\n", r.jerk_rms, r.fallbacks);
   text += line;
+  const app::ClosedLoopResult::ThesisTrail& t = r.thesis;
+  if (!app::plans_from_limits(spec.planner) && spec.bounds != app::BoundsKind::kReal && r.stops.empty()) {
+    std::snprintf(line, sizeof line, "  behind the recorded profile: %.2f deg or mm at its cruise, %.2f at its braking\n",
+                  t.lag_at_cruise, t.lag_at_braking);
+    text += line;
+    if (!t.failed_in.empty()) {
+      std::snprintf(line, sizeof line,
+                    "  failed while the profile was %s: the look-ahead needs a snap in [%.0f, %.0f], (4-6) allows |u| <= "
+                    "%.0f (KUKA units/s^4)\n",
+                    t.failed_in.c_str(), t.needed_lower, t.needed_upper, t.allowed);
+      text += line;
+    }
+  }
   std::snprintf(line, sizeof line, "  planner step incl. bounds: p50 %.1f us  p99 %.1f us  max %.1f us (%d cycles)\n",
                 r.cycle_us_p50, r.cycle_us_p99, r.cycle_us_max, r.cycles);
   return text + line;
@@ -199,6 +212,12 @@ json closed_loop_json(const ClosedLoopResult& r) {
           {"max_limit", r.max_limit},
           {"jerk_rms", r.jerk_rms},
           {"fallbacks", r.fallbacks},
+          {"thesis_trail", {{"lag_at_cruise", r.thesis.lag_at_cruise},
+                            {"lag_at_braking", r.thesis.lag_at_braking},
+                            {"failed_in", r.thesis.failed_in},
+                            {"snap_needed_lower", r.thesis.needed_lower},
+                            {"snap_needed_upper", r.thesis.needed_upper},
+                            {"snap_allowed", r.thesis.allowed}}},
           {"cycles", r.cycles},
           {"cycle_us_p50", r.cycle_us_p50},
           {"cycle_us_p99", r.cycle_us_p99},
