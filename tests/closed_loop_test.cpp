@@ -179,6 +179,11 @@ TEST_F(ClosedLoop, AThesisRunSaysWhereItFellBehindAndWhereItFailed) {
   EXPECT_TRUE(solved.solved_through);
   EXPECT_TRUE(solved.thesis.failed_in.empty());
   EXPECT_GT(solved.thesis.lag_at_braking, 0.0);
+  // The long cruise brought its speed back near the profile's before braking;
+  // the short one did not, and braking from there came to rest too soon.
+  std::printf("[ measured ] slower than the profile when braking began: transp %.2f, shorter %.2f deg/s\n",
+              solved.thesis.slower_at_braking, t.slower_at_braking);
+  EXPECT_LT(solved.thesis.slower_at_braking, t.slower_at_braking);
 }
 
 TEST_F(ClosedLoop, ThesisOptionsSetTheProfilesFilterAndDatingOrSayWhatIsWrong) {

@@ -339,7 +339,7 @@ std::string runs_csv_header(bool with_timings) {
   return std::string("planner,q2,axis,pose,payload_kg,seed,reached,stops,stop_reason,planner_result,time_ratio,"
                      "final_error,final_command_error,max_limit_ratio,") +
          (with_timings ? "cycle_us_p99,cycle_us_max," : "") + "start,target,cycles,fallbacks,jerk_rms,"
-         "lag_at_cruise,lag_at_braking,failed_in,snap_needed_lower,snap_needed_upper,snap_allowed";
+         "lag_at_cruise,lag_at_braking,slower_at_braking,failed_in,snap_needed_lower,snap_needed_upper,snap_allowed";
 }
 
 std::string runs_csv_row(const CampaignRun& r, bool with_timings) {
@@ -360,12 +360,12 @@ std::string runs_csv_row(const CampaignRun& r, bool with_timings) {
   char timings[64] = "";
   if (with_timings) std::snprintf(timings, sizeof timings, "%.1f,%.1f,", x.cycle_us_p99, x.cycle_us_max);
   char buf[768];
-  std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%s%s,%s,%d,%d,%.1f,%.4f,%.4f,%s,%.6g,%.6g,%.6g",
+  std::snprintf(buf, sizeof buf, "%s,%g,%s,%s,%g,%llu,%d,%zu,\"%s\",%s,%.5f,%.6g,%.6g,%.5f,%s%s,%s,%d,%d,%.1f,%.4f,%.4f,%.4f,%s,%.6g,%.6g,%.6g",
                 app::to_string(r.planner), r.q2, r.axes_label().c_str(), r.pose.c_str(), r.payload,
                 static_cast<unsigned long long>(r.seed), x.reached ? 1 : 0, x.stops.size(),
                 x.stops.empty() ? "" : x.stops[0].describe().c_str(), x.planner_result.c_str(), x.time_ratio,
                 x.final_error, x.final_command_error, x.max_limit_ratio, timings, from.c_str(), to.c_str(), x.cycles,
-                x.fallbacks, x.jerk_rms, x.thesis.lag_at_cruise, x.thesis.lag_at_braking, x.thesis.failed_in.c_str(),
+                x.fallbacks, x.jerk_rms, x.thesis.lag_at_cruise, x.thesis.lag_at_braking, x.thesis.slower_at_braking, x.thesis.failed_in.c_str(),
                 x.thesis.needed_lower, x.thesis.needed_upper, x.thesis.allowed);
   return buf;
 }

@@ -112,6 +112,9 @@ ClosedLoopResult::ThesisTrail thesis_trail(const StreamingPlanner& plan, const s
   };
   trail.lag_at_cruise = lag_at(cruise);
   trail.lag_at_braking = lag_at(braking);
+  if (braking + 2 < commands.size() && braking >= 1)
+    trail.slower_at_braking =
+        s * (profile[braking][axis].v - (commands[braking + 2][axis] - commands[braking + 1][axis]) / kCycle) * unit;
   const auto* thesis = dynamic_cast<const planner::ThesisPlannerBase*>(&plan.planner());
   if (thesis && plan.result() == planner::Result::kInfeasible) {
     const size_t failed = static_cast<size_t>(plan.cycle_us().size());  // the sample the failing step planned for

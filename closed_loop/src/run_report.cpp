@@ -87,8 +87,9 @@ std::string describe_plan(const app::ClosedLoopSpec& spec, const app::ClosedLoop
   text += line;
   const app::ClosedLoopResult::ThesisTrail& t = r.thesis;
   if (!app::plans_from_limits(spec.planner) && spec.bounds != app::BoundsKind::kReal && r.stops.empty()) {
-    std::snprintf(line, sizeof line, "  behind the recorded profile: %.2f deg or mm at its cruise, %.2f at its braking\n",
-                  t.lag_at_cruise, t.lag_at_braking);
+    std::snprintf(line, sizeof line,
+                  "  behind the recorded profile: %.2f deg or mm at its cruise, %.2f at its braking, %.2f /s slower there\n",
+                  t.lag_at_cruise, t.lag_at_braking, t.slower_at_braking);
     text += line;
     if (!t.failed_in.empty()) {
       std::snprintf(line, sizeof line,
@@ -214,6 +215,7 @@ json closed_loop_json(const ClosedLoopResult& r) {
           {"fallbacks", r.fallbacks},
           {"thesis_trail", {{"lag_at_cruise", r.thesis.lag_at_cruise},
                             {"lag_at_braking", r.thesis.lag_at_braking},
+                            {"slower_at_braking", r.thesis.slower_at_braking},
                             {"failed_in", r.thesis.failed_in},
                             {"snap_needed_lower", r.thesis.needed_lower},
                             {"snap_needed_upper", r.thesis.needed_upper},
@@ -395,15 +397,17 @@ std::string thesis_trail_table(const std::vector<const CampaignRun*>& runs, cons
                                int axis) {
   std::string md = std::string("\n### ") + models::axis_name(axis) +
                    ": where it went: lag behind the profile (deg) at its cruise / at its braking / end offset of the "
-                   "successful runs; failures by phase (needed snap / allowed, median)\n\n";
+                   "successful runs, how much slower than the profile it began to brake; failures by phase (needed "
+                   "snap / allowed, median)\n\n";
   return md + table(runs, payloads, [](const std::vector<const CampaignRun*>& here) {
-    double cruise = 0, braking = 0;
+    double cruise = 0, braking = 0, slower = 0;
     std::vector<double> need;
     std::map<std::string, int> failed;
     for (const CampaignRun* r : here) {
       const app::ClosedLoopResult::ThesisTrail& t = r->result.thesis;
       cruise += t.lag_at_cruise / here.size();
       braking += t.lag_at_braking / here.size();
+      slower += t.slower_at_braking / here.size();
       if (t.failed_in.empty()) continue;
       ++failed[t.failed_in];
       need.push_back(t.allowed > 0 ? t.needed_lower / t.allowed : INFINITY);
@@ -411,7 +415,7 @@ std::string thesis_trail_table(const std::vector<const CampaignRun*>& runs, cons
     const ThesisTally tally = thesis_tally(here);
     char offset[32] = "-", cell[160];
     if (tally.successes) std::snprintf(offset, sizeof offset, "%.2f", tally.mean_offset);
-    std::snprintf(cell, sizeof cell, "%.2f / %.2f / %s", cruise, braking, offset);
+    std::snprintf(cell, sizeof cell, "%.2f / %.2f / %s, %.1f/s slower", cruise, braking, offset, slower);
     std::string out = cell;
     for (const auto& [phase, n] : failed) out += "; " + std::to_string(n) + " in " + phase;
     if (!need.empty()) {

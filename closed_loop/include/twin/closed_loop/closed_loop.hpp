@@ -121,6 +121,7 @@ struct ClosedLoopResult {
   // lag is 0 where the run ended before it.
   struct ThesisTrail {
     double lag_at_cruise = 0, lag_at_braking = 0;
+    double slower_at_braking = 0;  // deg or mm/s: the profile's speed less the command's, there
     std::string failed_in;  // "accelerating", "cruising", "braking"; empty if it did not fail
     double needed_lower = 0, needed_upper = 0, allowed = 0;
   } thesis;
