@@ -90,7 +90,10 @@ json train_models(const LearningOptions& o, int cv_folds, const std::function<vo
       json m = {{"seconds", seconds}, {"file", limiter::model_path(o.model, kind, axis)}};
       if (cv_folds >= 2) {
         const limiter::SplitErrors cv = limiter::cross_validate(kind, d, cv_folds, o.training);
-        for (int q = 0; q < limiter::kQuantities; ++q) m["cv_mae_pct"][limiter::quantity_name(q)] = cv.quantity[q].mae_pct;
+        for (int q = 0; q < limiter::kQuantities; ++q) {
+          m["cv_mae_pct"][limiter::quantity_name(q)] = cv.quantity[q].mae_pct;
+          m["cv_conservative_share"][limiter::quantity_name(q)] = cv.quantity[q].conservative_share;
+        }
       }
       trained.json[limiter::to_string(kind)] = m;
     }

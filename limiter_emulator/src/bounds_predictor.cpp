@@ -12,7 +12,9 @@ namespace twin::limiter {
 namespace {
 
 using nlohmann::json;
-constexpr const char* kFormat = "twin-bounds-model 1";
+// 2: the margin's scale ensembles and margin_scale; a file of 1 would predict
+// with its old margin alone, so it is refused (and retrained by the model store).
+constexpr const char* kFormat = "twin-bounds-model 2";
 
 json linear_json(const LinearParameters& p) {
   json coef = json::array();
@@ -47,9 +49,11 @@ class LinearPredictor final : public BoundsPredictor {
 
 class ForestPredictor final : public BoundsPredictor {
  public:
-  ForestPredictor(ModelInfo info, const LinearParameters& base, std::array<TreeEnsemble, kQuantities> forests)
-      : BoundsPredictor(std::move(info)), base_(base), forests_(std::move(forests)) {
+  ForestPredictor(ModelInfo info, const LinearParameters& base, std::array<TreeEnsemble, kQuantities> forests,
+                  std::array<TreeEnsemble, kQuantities> scale)
+      : BoundsPredictor(std::move(info)), base_(base), forests_(std::move(forests)), scale_(std::move(scale)) {
     for (TreeEnsemble& t : forests_) t.pack();
+    for (TreeEnsemble& t : scale_) t.pack();
   }
 
   Status predict_transformed(const FeatureVector& x, std::array<double, kQuantities>* out) const override {
@@ -59,14 +63,22 @@ class ForestPredictor final : public BoundsPredictor {
     for (int q = 0; q < kQuantities; ++q) {
       double& z = (*out)[q];
       z += static_cast<double>(forests_[q].evaluate(xf.data())) * info_.target_scale[q];
-      z = std::copysign(std::max(0.0, std::abs(z) - info_.margin[q]), z);
+      const double size = std::max(0.0, static_cast<double>(scale_[q].evaluate(xf.data()))) * info_.target_scale[q];
+      z = std::copysign(std::max(0.0, std::abs(z) - info_.margin[q] - info_.margin_scale[q] * size), z);
     }
     return Status::kOk;
   }
 
   std::string parameters_json() const override {
+    return json{{"base", linear_json(base_)}, {"ensembles", ensembles_json(forests_)},
+                {"scale_ensembles", ensembles_json(scale_)}}
+        .dump();
+  }
+
+ private:
+  static json ensembles_json(const std::array<TreeEnsemble, kQuantities>& ensembles) {
     json trees = json::array();
-    for (const TreeEnsemble& t : forests_)
+    for (const TreeEnsemble& t : ensembles)
       trees.push_back({{"base_score", t.base_score},
                        {"root", t.root},
                        {"feature", t.feature},
@@ -74,12 +86,12 @@ class ForestPredictor final : public BoundsPredictor {
                        {"right", t.right},
                        {"threshold_or_value", t.threshold_or_value},
                        {"default_left", t.default_left}});
-    return json{{"base", linear_json(base_)}, {"ensembles", trees}}.dump();
+    return trees;
   }
 
- private:
   LinearParameters base_;
   std::array<TreeEnsemble, kQuantities> forests_;
+  std::array<TreeEnsemble, kQuantities> scale_;
 };
 
 [[noreturn]] void bad_file(const std::string& path, const std::string& what) {
@@ -171,8 +183,9 @@ std::unique_ptr<BoundsPredictor> make_linear_predictor(ModelInfo info, const Lin
 }
 
 std::unique_ptr<BoundsPredictor> make_forest_predictor(ModelInfo info, const LinearParameters& base,
-                                                       std::array<TreeEnsemble, kQuantities> forests) {
-  return std::make_unique<ForestPredictor>(std::move(info), base, std::move(forests));
+                                                       std::array<TreeEnsemble, kQuantities> forests,
+                                                       std::array<TreeEnsemble, kQuantities> scale) {
+  return std::make_unique<ForestPredictor>(std::move(info), base, std::move(forests), std::move(scale));
 }
 
 void predict_linear(const LinearParameters& p, const FeatureVector& x, std::array<double, kQuantities>* out) {
@@ -194,6 +207,7 @@ void save_predictor(const std::string& path, const BoundsPredictor& predictor) {
                     {"alpha", i.alpha},
                     {"gamma", i.gamma},
                     {"margin", i.margin},
+                    {"margin_scale", i.margin_scale},
                     {"dataset_hash", i.dataset_hash},
                     {"training", i.training},
                     {"model", json::parse(predictor.parameters_json())}};
@@ -229,18 +243,24 @@ std::unique_ptr<BoundsPredictor> load_predictor(const std::string& path, int exp
     info.target_scale = doc.at("target_scale").get<std::array<double, kQuantities>>();
     info.alpha = doc.at("alpha").get<double>();
     info.gamma = doc.at("gamma").get<double>();
-    info.margin = doc.value("margin", std::array<double, kQuantities>{});
-    for (double m : info.margin)
-      if (!(m >= 0)) bad_file(path, "margin: expected >= 0");
+    info.margin = doc.at("margin").get<std::array<double, kQuantities>>();
+    info.margin_scale = doc.at("margin_scale").get<std::array<double, kQuantities>>();
+    for (int q = 0; q < kQuantities; ++q)
+      if (!(info.margin[q] >= 0) || !(info.margin_scale[q] >= 0))
+        bad_file(path, "margin, margin_scale: expected >= 0");
     info.dataset_hash = doc.at("dataset_hash").get<std::string>();
     info.training = doc.value("training", std::string());
     const json& m = doc.at("model");
     if (info.kind == ModelKind::kLinear) return make_linear_predictor(std::move(info), linear_from_json(m, path));
-    const json& e = m.at("ensembles");
-    if (!e.is_array() || e.size() != kQuantities) bad_file(path, "model.ensembles: expected 3 (v, a, j)");
-    std::array<TreeEnsemble, kQuantities> forests;
-    for (int q = 0; q < kQuantities; ++q) forests[q] = ensemble_from_json(e[q], path);
-    return make_forest_predictor(std::move(info), linear_from_json(m.at("base"), path), std::move(forests));
+    auto ensembles = [&](const char* key) {
+      const json& e = m.at(key);
+      if (!e.is_array() || e.size() != kQuantities) bad_file(path, std::string("model.") + key + ": expected 3 (v, a, j)");
+      std::array<TreeEnsemble, kQuantities> out;
+      for (int q = 0; q < kQuantities; ++q) out[q] = ensemble_from_json(e[q], path);
+      return out;
+    };
+    return make_forest_predictor(std::move(info), linear_from_json(m.at("base"), path), ensembles("ensembles"),
+                                 ensembles("scale_ensembles"));
   } catch (const json::exception& e) {
     bad_file(path, std::string("malformed model file: ") + e.what());
   } catch (const std::invalid_argument& e) {

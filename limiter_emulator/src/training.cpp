@@ -24,6 +24,10 @@ void check(int status, const char* what) {
 // Owns the C API's handles.
 struct Matrix {
   DMatrixHandle handle = nullptr;
+  Matrix() = default;
+  Matrix(Matrix&& other) noexcept : handle(other.handle) { other.handle = nullptr; }
+  Matrix(const Matrix&) = delete;
+  Matrix& operator=(const Matrix&) = delete;
   ~Matrix() {
     if (handle) XGDMatrixFree(handle);
   }
@@ -118,16 +122,36 @@ TreeEnsemble flatten(BoosterHandle b) {
   return t;
 }
 
-std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, const std::vector<size_t>& rows,
-                                             const TrainingOptions& o, TrainingReport* report) {
-  XGBSetGlobalConfig("{\"verbosity\": 0}");
+Matrix feature_matrix(const Dataset& d, const std::vector<size_t>& rows) {
   const size_t n = rows.size();
   std::vector<float> x(n * kFeatures);
   for (size_t i = 0; i < n; ++i)
     for (int f = 0; f < kFeatures; ++f) x[i * kFeatures + f] = static_cast<float>(d.x[rows[i]][f]);
   Matrix m;
   check(XGDMatrixCreateFromMat(x.data(), n, kFeatures, NAN, &m.handle), "matrix");
-  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return m;
+}
+
+int thread_count(const TrainingOptions& o) {
+  return o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// A booster on `m` with the parameters every kind shares.
+void start_booster(Booster* b, const Matrix& m, const TrainingOptions& o) {
+  check(XGBoosterCreate(&m.handle, 1, &b->handle), "booster");
+  set(b->handle, "tree_method", "hist");
+  set(b->handle, "objective", "reg:squarederror");
+  set(b->handle, "nthread", std::to_string(thread_count(o)));
+  set(b->handle, "seed", std::to_string(o.seed));
+  set(b->handle, "verbosity", "0");
+}
+
+std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, const std::vector<size_t>& rows,
+                                             const TrainingOptions& o, TrainingReport* report,
+                                             std::array<TreeEnsemble, kQuantities> scale = {}) {
+  XGBSetGlobalConfig("{\"verbosity\": 0}");
+  const size_t n = rows.size();
+  const Matrix m = feature_matrix(d, rows);
   const ConservativeLoss loss{info.alpha, info.gamma};
   std::array<TreeEnsemble, kQuantities> forests;
   std::vector<float> label(n), grad(n), hess(n);
@@ -145,13 +169,8 @@ std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, c
     }
     check(XGDMatrixSetFloatInfo(m.handle, "label", label.data(), n), "labels");
     Booster b;
-    check(XGBoosterCreate(&m.handle, 1, &b.handle), "booster");
-    set(b.handle, "tree_method", "hist");
-    set(b.handle, "objective", "reg:squarederror");
+    start_booster(&b, m, o);
     set(b.handle, "base_score", "0");
-    set(b.handle, "nthread", std::to_string(threads));
-    set(b.handle, "seed", std::to_string(o.seed));
-    set(b.handle, "verbosity", "0");
     int rounds = o.xgb_rounds;
     if (info.kind == ModelKind::kRandomForest) {
       rounds = 1;
@@ -192,43 +211,164 @@ std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, c
       report->library_margin[q].assign(margin, margin + length);
     }
   }
-  return make_forest_predictor(std::move(info), base, std::move(forests));
+  return make_forest_predictor(std::move(info), base, std::move(forests), std::move(scale));
 }
 
-// The margin of ModelInfo: per quantity, the calibrate_share quantile over
-// held-out rows of max(0, |zhat| - |z|), the reduction that makes that row
-// conservative. Folds split the rows by motion (rows of a motion are correlated).
-std::array<double, kQuantities> calibrate_margin(const Dataset& d, const std::vector<size_t>& rows,
-                                                 const TrainingOptions& o) {
-  std::vector<int> motion_of(d.x.size(), -1);
-  for (size_t m = 0; m < d.motions.size(); ++m)
-    for (size_t r = d.motions[m].begin; r < d.motions[m].end; ++r) motion_of[r] = static_cast<int>(m);
+// Squared-error trees of `label` (one per row of `rows`) from a constant start:
+// the margin's scale model.
+TreeEnsemble fit_scale(const Dataset& d, const std::vector<size_t>& rows, const std::vector<float>& label,
+                       const TrainingOptions& o) {
+  const Matrix m = feature_matrix(d, rows);
+  check(XGDMatrixSetFloatInfo(m.handle, "label", label.data(), rows.size()), "labels");
+  double mean = 0;
+  for (float l : label) mean += static_cast<double>(l) / label.size();
+  Booster b;
+  start_booster(&b, m, o);
+  set(b.handle, "base_score", number(mean));
+  set(b.handle, "max_depth", std::to_string(o.scale_depth));
+  set(b.handle, "eta", number(o.xgb_eta));
+  for (int round = 0; round < o.scale_rounds; ++round) check(XGBoosterUpdateOneIter(b.handle, round, m.handle), "update");
+  TreeEnsemble t = flatten(b.handle);
+  t.pack();
+  return t;
+}
+
+// The value below which `share` of `values` lie (values reordered).
+double quantile(std::vector<double>* values, double share) {
+  if (values->empty()) return 0;
+  const size_t k = std::min(values->size() - 1, static_cast<size_t>(std::ceil(share * values->size())));
+  std::nth_element(values->begin(), values->begin() + k, values->end());
+  return (*values)[k];
+}
+
+struct Calibration {
+  std::array<double, kQuantities> margin{}, margin_scale{};
+  std::array<TreeEnsemble, kQuantities> scale;
+};
+
+// The margin of ModelInfo from held-out predictions of the training rows
+// (calibration_folds). needed = max(0, |zhat| - |z|) is the reduction that makes
+// a row conservative. The margin is k (floor + s): s for a row comes from a scale
+// model fitted without the row's fold (in sample, s would follow each row's own
+// error and k would come out too small), k is calibrate_share's quantile of
+// needed / (floor + s). Where s misses a large error on a held-out payload, a
+// small floor lets that row's ratio set k for all, so the floor is chosen among
+// multiples of the mean error, and no scale model at all (one margin), by the
+// held-out MAE each gives.
+Calibration calibrate(const Dataset& d, const std::vector<size_t>& rows, const TrainingOptions& o,
+                      const std::array<double, kQuantities>& target_scale) {
+  const std::vector<std::vector<size_t>> folds = calibration_folds(d, rows, o);
   TrainingOptions plain = o;
   plain.calibrate_share = 0;
-  std::array<std::vector<double>, kQuantities> needed;
-  for (int f = 0; f < o.calibrate_folds; ++f) {
-    std::vector<size_t> fit, held_out;
-    for (size_t r : rows) (motion_of[r] % o.calibrate_folds == f ? held_out : fit).push_back(r);
-    if (fit.empty() || held_out.empty()) continue;
-    ModelInfo info = base_info(ModelKind::kXgbConservative, d, fit, plain);
-    const auto model = train_trees(std::move(info), d, fit, plain, nullptr);
-    for (size_t r : held_out) {
-      std::array<double, kQuantities> z;
-      model->predict_transformed(d.x[r], &z);
-      for (int q = 0; q < kQuantities; ++q) needed[q].push_back(std::max(0.0, std::abs(z[q]) - std::abs(d.y[r][q])));
+  std::vector<size_t> held;                                    // every held-out row, fold by fold
+  std::vector<std::array<double, kQuantities>> zhat, z;        // scaled units, per held row
+  std::vector<size_t> fold_end;
+  for (const std::vector<size_t>& out : folds) {
+    std::vector<char> is_out(d.x.size(), 0);
+    for (size_t r : out) is_out[r] = 1;
+    std::vector<size_t> fit;
+    for (size_t r : rows)
+      if (!is_out[r]) fit.push_back(r);
+    if (!fit.empty() && !out.empty()) {
+      const auto model = train_trees(base_info(ModelKind::kXgbConservative, d, fit, plain), d, fit, plain, nullptr);
+      for (size_t r : out) {
+        std::array<double, kQuantities> p, t;
+        model->predict_transformed(d.x[r], &p);
+        for (int q = 0; q < kQuantities; ++q) {
+          p[q] /= target_scale[q];
+          t[q] = d.y[r][q] / target_scale[q];
+        }
+        held.push_back(r);
+        zhat.push_back(p);
+        z.push_back(t);
+      }
     }
+    fold_end.push_back(held.size());
   }
-  std::array<double, kQuantities> margin{};
+  int filled = 0;  // folds with held-out rows: each needs another's to fit its scale model
+  for (size_t f = 0; f < fold_end.size(); ++f) filled += fold_end[f] > (f ? fold_end[f - 1] : 0);
+  const size_t n = held.size();
+  Calibration c;
   for (int q = 0; q < kQuantities; ++q) {
-    if (needed[q].empty()) continue;
-    const size_t k = std::min(needed[q].size() - 1, static_cast<size_t>(std::ceil(o.calibrate_share * needed[q].size())));
-    std::nth_element(needed[q].begin(), needed[q].begin() + k, needed[q].end());
-    margin[q] = needed[q][k];
+    std::vector<double> needed(n), size(n, 0.0);
+    std::vector<float> error(n);
+    double mean_error = 0;
+    for (size_t i = 0; i < n; ++i) {
+      needed[i] = std::max(0.0, std::abs(zhat[i][q]) - std::abs(z[i][q]));
+      error[i] = static_cast<float>(std::abs(zhat[i][q] - z[i][q]));
+      mean_error += error[i] / static_cast<double>(n);
+    }
+    const bool scaled = o.scale_rounds > 0 && filled >= 2;
+    if (scaled) {
+      size_t begin = 0;
+      for (size_t end : fold_end) {
+        std::vector<size_t> others;
+        std::vector<float> others_error;
+        for (size_t i = 0; i < n; ++i)
+          if (i < begin || i >= end) {
+            others.push_back(held[i]);
+            others_error.push_back(error[i]);
+          }
+        if (end > begin) {
+          const TreeEnsemble s = fit_scale(d, others, others_error, o);
+          std::array<float, kFeatures> xf;
+          for (size_t i = begin; i < end; ++i) {
+            for (int f = 0; f < kFeatures; ++f) xf[f] = static_cast<float>(d.x[held[i]][f]);
+            size[i] = std::max(0.0, static_cast<double>(s.evaluate(xf.data())));
+          }
+        }
+        begin = end;
+      }
+    }
+    // Floor multiples to try; the last stands for one margin (s ignored).
+    const std::vector<double> floors = scaled ? std::vector<double>{0.1, 0.3, 1, 3, -1} : std::vector<double>{-1};
+    double best_cost = INFINITY;
+    for (double multiple : floors) {
+      const bool constant = multiple < 0;
+      const double floor = constant ? 1 : multiple * mean_error;
+      std::vector<double> ratio(n);
+      for (size_t i = 0; i < n; ++i) ratio[i] = needed[i] / (floor + (constant ? 0 : size[i]));
+      const double k = quantile(&ratio, o.calibrate_share);
+      double cost = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const double m = k * (floor + (constant ? 0 : size[i]));
+        cost += std::abs(std::copysign(std::max(0.0, std::abs(zhat[i][q]) - m), zhat[i][q]) - z[i][q]);
+      }
+      if (!(cost < best_cost)) continue;
+      best_cost = cost;
+      c.margin[q] = k * floor * target_scale[q];
+      c.margin_scale[q] = constant ? 0 : k;
+    }
+    if (c.margin_scale[q] > 0) c.scale[q] = fit_scale(d, held, error, o);
   }
-  return margin;
+  return c;
 }
 
 }  // namespace
+
+std::vector<std::vector<size_t>> calibration_folds(const Dataset& d, const std::vector<size_t>& rows,
+                                                   const TrainingOptions& o) {
+  std::vector<int> motion_of(d.x.size(), -1);
+  for (size_t m = 0; m < d.motions.size(); ++m)
+    for (size_t r = d.motions[m].begin; r < d.motions[m].end; ++r) motion_of[r] = static_cast<int>(m);
+  std::vector<double> payloads;
+  for (size_t r : rows) payloads.push_back(d.motions[motion_of[r]].payload_kg);
+  std::sort(payloads.begin(), payloads.end());
+  payloads.erase(std::unique(payloads.begin(), payloads.end()), payloads.end());
+  const int k = o.calibrate_folds;
+  std::vector<std::vector<size_t>> folds(k);
+  const bool by_payload = o.calibrate_by_payload && payloads.size() >= static_cast<size_t>(k) + 2;
+  for (size_t r : rows) {
+    const int m = motion_of[r];
+    if (!by_payload) {
+      folds[m % k].push_back(r);
+      continue;
+    }
+    const size_t i = std::lower_bound(payloads.begin(), payloads.end(), d.motions[m].payload_kg) - payloads.begin();
+    if (i > 0 && i + 1 < payloads.size()) folds[(i - 1) % k].push_back(r);
+  }
+  return folds;
+}
 
 double ConservativeLoss::value(double zhat, double z) const {
   return (z - zhat) * (z - zhat) + alpha * std::exp(gamma * (zhat * zhat - z * z));
@@ -258,6 +398,8 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (threads < 0) return fail("threads: expected >= 0 (0 = all cores)");
   if (!(calibrate_share >= 0 && calibrate_share < 1)) return fail("calibrate_share: expected 0 (off) .. < 1");
   if (calibrate_share > 0 && calibrate_folds < 2) return fail("calibrate_folds: expected >= 2");
+  if (scale_rounds < 0) return fail("scale_rounds: expected >= 0 (0 = one margin per quantity)");
+  if (scale_depth < 1) return fail("scale_depth: expected >= 1, got " + std::to_string(scale_depth));
   return true;
 }
 
@@ -274,7 +416,8 @@ std::string TrainingOptions::describe(ModelKind kind) const {
       s << "rounds " << xgb_rounds << " depth " << xgb_depth << " eta " << xgb_eta << " seed " << seed;
       if (kind == ModelKind::kXgbConservative)
         s << " alpha " << alpha << " gamma " << gamma << " calibrated share " << calibrate_share << " folds "
-          << calibrate_folds;
+          << calibrate_folds << (calibrate_by_payload ? " by payload" : " by motion") << " scale rounds "
+          << scale_rounds << " depth " << scale_depth;
       break;
   }
   return s.str();
@@ -292,11 +435,15 @@ std::unique_ptr<BoundsPredictor> train_predictor(ModelKind kind, const Dataset& 
                                   std::to_string(dataset.x.size()));
   const auto t0 = std::chrono::steady_clock::now();
   ModelInfo info = base_info(kind, dataset, rows, options);
-  if (kind == ModelKind::kXgbConservative && options.calibrate_share > 0)
-    info.margin = calibrate_margin(dataset, rows, options);
+  Calibration c;
+  if (kind == ModelKind::kXgbConservative && options.calibrate_share > 0) {
+    c = calibrate(dataset, rows, options, info.target_scale);
+    info.margin = c.margin;
+    info.margin_scale = c.margin_scale;
+  }
   std::unique_ptr<BoundsPredictor> model =
       kind == ModelKind::kLinear ? make_linear_predictor(std::move(info), fit_linear(dataset, rows))
-                                 : train_trees(std::move(info), dataset, rows, options, report);
+                                 : train_trees(std::move(info), dataset, rows, options, report, std::move(c.scale));
   if (report) report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return model;
 }

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <new>
 #include <random>
+#include <set>
 #include <unistd.h>
 
 #include "allocation_counter.hpp"
@@ -93,6 +94,17 @@ class LearningTest : public ::testing::Test {
       char name[32];
       std::snprintf(name, sizeof name, "synthetic_%03.0fkg.csv", p);
       write(name, synthetic(p, -60, 60));
+    }
+  }
+  // Saved to `path` and loaded back, it predicts the test rows to the bit.
+  static void expect_reloads_identically(const BoundsPredictor& model, const Dataset& d, const std::string& path) {
+    save_predictor(path, model);
+    const auto back = load_predictor(path, 0);
+    for (size_t r : d.rows(true)) {
+      Bounds a, b;
+      ASSERT_EQ(model.predict(d.x[r], &a), Status::kOk);
+      ASSERT_EQ(back->predict(d.x[r], &b), Status::kOk);
+      for (int q = 0; q < kQuantities; ++q) ASSERT_EQ(a.value[q], b.value[q]) << "row " << r;
     }
   }
   fs::path dir_;
@@ -273,14 +285,7 @@ TEST_F(LearningTest, FlatTreesReproduceXgboostAndReloadIdentically) {
       EXPECT_LT(worst, 1e-5) << "largest difference to XGBoost's own prediction (scaled units)";
     }
     const std::string path = (dir_ / (std::string(to_string(kind)) + ".json")).string();
-    save_predictor(path, *model);
-    const auto back = load_predictor(path, 0);
-    for (size_t r : d.rows(true)) {
-      Bounds a, b;
-      ASSERT_EQ(model->predict(d.x[r], &a), Status::kOk);
-      ASSERT_EQ(back->predict(d.x[r], &b), Status::kOk);
-      for (int q = 0; q < kQuantities; ++q) ASSERT_EQ(a.value[q], b.value[q]) << "row " << r;
-    }
+    expect_reloads_identically(*model, d, path);
     EXPECT_THROW(load_predictor(path, 1), std::runtime_error);
   }
 }
@@ -312,6 +317,10 @@ TEST_F(LearningTest, ModelFilesForAnotherAxisOrFeatureListAreRefused) {
   std::string bad_node = text;
   bad_node.replace(bad_node.find("\"left\":[") + 8, 1, "-7,");
   refused(bad_node, "tree");
+  // A file of the format before the scale ensembles: its margin alone would be too small.
+  std::string old_format = text;
+  old_format.replace(old_format.find("twin-bounds-model 2"), 19, "twin-bounds-model 1");
+  refused(old_format, "format");
 }
 
 TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative) {
@@ -343,34 +352,140 @@ TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative)
   }
 }
 
-TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservative) {
+TEST_F(LearningTest, CalibrationFoldsHoldOutWholeInteriorPayloads) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const std::vector<size_t> train = d.rows(false);  // payloads 0, 16, 36, 56, 106, 126
+  auto payload_of = [&](size_t r) {
+    for (const DatasetMotion& m : d.motions)
+      if (r >= m.begin && r < m.end) return m.payload_kg;
+    return -1.0;
+  };
+  TrainingOptions o;
+  const auto folds = calibration_folds(d, train, o);
+  ASSERT_EQ(folds.size(), 3u);
+  std::vector<std::set<double>> held(3);
+  size_t rows = 0;
+  for (int f = 0; f < 3; ++f) {
+    for (size_t r : folds[f]) held[f].insert(payload_of(r));
+    rows += folds[f].size();
+  }
+  // The interior payloads in turn; the lightest and heaviest stay in every fit.
+  EXPECT_EQ(held[0], (std::set<double>{16, 106}));
+  EXPECT_EQ(held[1], (std::set<double>{36}));
+  EXPECT_EQ(held[2], (std::set<double>{56}));
+  // Every row of a held-out payload, and nothing of the test split.
+  size_t interior = 0;
+  for (size_t r : train) interior += payload_of(r) != 0 && payload_of(r) != 126;
+  EXPECT_EQ(rows, interior);
+  // By motion: every train row once, whole motions.
+  o.calibrate_by_payload = false;
+  const auto by_motion = calibration_folds(d, train, o);
+  std::vector<size_t> all;
+  for (const auto& f : by_motion) all.insert(all.end(), f.begin(), f.end());
+  std::sort(all.begin(), all.end());
+  EXPECT_EQ(all, train);
+  // Too few payloads for the folds: by motion too.
+  o.calibrate_by_payload = true;
+  o.calibrate_folds = 5;
+  const auto few = calibration_folds(d, train, o);
+  EXPECT_EQ(few.size(), 5u);
+  size_t few_rows = 0;
+  for (const auto& f : few) few_rows += f.size();
+  EXPECT_EQ(few_rows, train.size());
+}
+
+TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOutPayloads) {
   write_grid();
   const Dataset d = build_dataset(dir_.string(), 0);
   const auto train = d.rows(false);
   TrainingOptions o = small_training();
   const auto uncalibrated = train_predictor(ModelKind::kXgbConservative, d, train, o);
   o.calibrate_share = 0.95;
-  const auto model = train_predictor(ModelKind::kXgbConservative, d, train, o);
   const SplitErrors before = evaluate_predictor(*uncalibrated, d, d.rows(true));
-  const SplitErrors after = evaluate_predictor(*model, d, d.rows(true));
-  for (int q = 0; q < kQuantities; ++q) {
-    std::printf("[ measured ] %s: margin %.4g, test conservative share %.3f -> %.3f, MAE %.4g -> %.4g\n",
-                quantity_name(q), model->info().margin[q], before.quantity[q].conservative_share,
-                after.quantity[q].conservative_share, before.quantity[q].mae, after.quantity[q].mae);
-    EXPECT_GT(model->info().margin[q], 0) << quantity_name(q);
-    // Calibrated on cross-validation folds of the train split (here 12 motions),
-    // checked on the test payloads: it carries over only in part with this few
-    // motions (the twin's grid: 0.97-0.99, `twin evaluate`).
-    EXPECT_GE(after.quantity[q].conservative_share, 0.7) << quantity_name(q);
-    EXPECT_GT(after.quantity[q].conservative_share, before.quantity[q].conservative_share) << quantity_name(q);
+  for (int scale_rounds : {0, 30}) {
+    o.scale_rounds = scale_rounds;
+    const auto model = train_predictor(ModelKind::kXgbConservative, d, train, o);
+    const SplitErrors after = evaluate_predictor(*model, d, d.rows(true));
+    for (int q = 0; q < kQuantities; ++q) {
+      SCOPED_TRACE(std::string(quantity_name(q)) + (scale_rounds ? ", scaled" : ", one margin"));
+      std::printf("[ measured ] %s, scale rounds %d: margin %.4g + %.4g s(x), test share %.3f -> %.3f, "
+                  "MAE %.4g -> %.4g\n",
+                  quantity_name(q), scale_rounds, model->info().margin[q], model->info().margin_scale[q],
+                  before.quantity[q].conservative_share, after.quantity[q].conservative_share,
+                  before.quantity[q].mae, after.quantity[q].mae);
+      EXPECT_GT(model->info().margin[q] + model->info().margin_scale[q], 0);
+      if (scale_rounds == 0) {
+        EXPECT_EQ(model->info().margin_scale[q], 0);
+      }
+      // Calibrated on held-out payloads, checked on the test payloads (6 and 76 kg,
+      // never in the fit).
+      EXPECT_GE(after.quantity[q].conservative_share, 0.95);
+      EXPECT_GT(after.quantity[q].conservative_share, before.quantity[q].conservative_share);
+    }
+    // The scale ensembles go through the file.
+    expect_reloads_identically(*model, d, (dir_ / "scaled.json").string());
+  }
+}
+
+// A margin of any size and any scale prediction, even a negative one, only
+// shrinks a prediction towards zero and never past it.
+TEST(ScaledMargin, NeverGrowsAPredictionNorCrossesZero) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-2, 2), positive(0, 3);
+  LinearParameters base;
+  for (int f = 0; f < kFeatures; ++f) {
+    base.mean[f] = u(rng);
+    base.scale[f] = 0.5 + positive(rng);
+    for (int q = 0; q < kQuantities; ++q) base.coef[q][f] = u(rng);
+  }
+  // Stumps on v (feature 4): a scale model's prediction below and above zero.
+  auto stump = [](float low, float high) {
+    TreeEnsemble t;
+    t.root = {0};
+    t.feature = {kStateFeature, -1, -1};
+    t.left = {1, -1, -1};
+    t.right = {2, -1, -1};
+    t.threshold_or_value = {0.0f, low, high};
+    t.default_left = {1, 0, 0};
+    return t;
+  };
+  ModelInfo info;
+  info.kind = ModelKind::kXgbConservative;
+  info.features = feature_names(0);
+  info.target_scale = {2, 3, 5};
+  const auto plain = make_forest_predictor(info, base, {stump(0.1f, -0.2f), stump(0, 0), stump(-0.3f, 0.3f)});
+  for (int trial = 0; trial < property_count(); ++trial) {
+    for (int q = 0; q < kQuantities; ++q) {
+      info.margin[q] = trial % 4 == 0 ? 0 : positive(rng);
+      info.margin_scale[q] = trial % 3 == 0 ? 0 : 4 * positive(rng);
+    }
+    const auto scaled = make_forest_predictor(info, base, {stump(0.1f, -0.2f), stump(0, 0), stump(-0.3f, 0.3f)},
+                                              {stump(-1, 0.5f), stump(0.2f, 2), stump(0, -0.5f)});
+    FeatureVector x;
+    for (double& value : x) value = u(rng);
+    std::array<double, kQuantities> a, b;
+    ASSERT_EQ(plain->predict_transformed(x, &a), Status::kOk);
+    ASSERT_EQ(scaled->predict_transformed(x, &b), Status::kOk);
+    for (int q = 0; q < kQuantities; ++q) {
+      EXPECT_LE(std::abs(b[q]), std::abs(a[q])) << "trial " << trial << " " << quantity_name(q);
+      EXPECT_GE(a[q] * b[q], 0) << "trial " << trial << " " << quantity_name(q);
+      // Where s(x) <= 0 only the constant part acts.
+      const bool negative_scale = (q == 0 && x[kStateFeature] < 0) || (q == 2 && x[kStateFeature] >= 0);
+      if (negative_scale) {
+        EXPECT_DOUBLE_EQ(std::abs(b[q]), std::max(0.0, std::abs(a[q]) - info.margin[q]));
+      }
+    }
   }
 }
 
 TEST_F(LearningTest, PredictionAllocatesNothing) {
   write_grid();
   const Dataset d = build_dataset(dir_.string(), 0);
+  TrainingOptions calibrated = small_training();
+  calibrated.calibrate_share = 0.95;  // with the scale ensembles
   for (ModelKind kind : all_model_kinds()) {
-    const auto model = train_predictor(kind, d, d.rows(false), small_training());
+    const auto model = train_predictor(kind, d, d.rows(false), calibrated);
     Bounds b;
     long allocations;
     {

@@ -13,7 +13,8 @@
 // units of the target's scale. The prediction is still the next sample's bound.
 //
 // A model file is one JSON document per axis: kind, axis, feature list, payload
-// transform, target scales, alpha/gamma, the dataset's hash and the model.
+// transform, target scales, alpha/gamma, margins, the dataset's hash and the model
+// (with the margin's scale ensembles, format 2).
 #pragma once
 
 #include <array>
@@ -45,10 +46,13 @@ struct ModelInfo {
   bool payload_transform = true;
   std::array<double, kQuantities> target_scale{{1, 1, 1}};
   double alpha = 0, gamma = 0;  // eq. 3-3 (conservative XGBoost only)
-  // Conservative XGBoost only: each prediction's magnitude is reduced by this much
-  // (transformed units, never past 0), calibrated by cross-validation so that a
-  // chosen share of predictions is conservative (training.hpp).
+  // Conservative XGBoost only: each prediction's magnitude is reduced by
+  // margin + margin_scale * max(0, s(x)) (transformed units, never past 0), s the
+  // scale ensembles' prediction of the error's size (in units of target_scale;
+  // none: s = 0), calibrated by cross-validation so that a chosen share of
+  // predictions is conservative (training.hpp).
   std::array<double, kQuantities> margin{};
+  std::array<double, kQuantities> margin_scale{};
   std::string dataset_hash;
   std::string training;  // the training parameters, for the record
 };
@@ -104,9 +108,11 @@ struct TreeEnsemble {
   };
   std::vector<Node> packed_;
 };
-// The trees' output times target_scale adds to the linear base's prediction.
+// The trees' output times target_scale adds to the linear base's prediction;
+// `scale` (empty ensembles: none) sizes the margin (ModelInfo::margin_scale).
 std::unique_ptr<BoundsPredictor> make_forest_predictor(ModelInfo info, const LinearParameters& base,
-                                                       std::array<TreeEnsemble, kQuantities> forests);
+                                                       std::array<TreeEnsemble, kQuantities> forests,
+                                                       std::array<TreeEnsemble, kQuantities> scale = {});
 
 // One JSON file, written atomically. Throws std::runtime_error naming the file.
 void save_predictor(const std::string& path, const BoundsPredictor& predictor);

@@ -53,14 +53,26 @@ struct TrainingOptions {
   // below at 2-7x (see README). gamma = 1.5, the thesis's Set 1.
   double alpha = 0.0;
   double gamma = 1.5;
-  // Beyond eq. 3-3: after training, a margin per quantity is calibrated on
-  // `calibrate_folds`-fold cross-validation of the training rows, the smallest
-  // that makes this share of the held-out predictions conservative (0 = off).
-  // The objective alone cannot get there near zero: where z is noise around 0,
-  // zhat^2 <= z^2 is a coin toss unless zhat is 0, and the exponential term's pull
-  // vanishes with zhat.
+  // Beyond eq. 3-3: after training, each prediction's magnitude is reduced by a
+  // margin (never past zero), the smallest that makes `calibrate_share` of the
+  // held-out predictions of a `calibrate_folds`-fold cross-validation of the
+  // training rows conservative (0 = off). The objective alone cannot get there
+  // near zero: where z is noise around 0, zhat^2 <= z^2 is a coin toss unless zhat
+  // is 0, and the exponential term's pull vanishes with zhat.
   double calibrate_share = 0.995;
   int calibrate_folds = 3;
+  // The folds hold out whole payloads (calibration_folds): the test split's
+  // payloads are never in the fit, and folds by motion, whose held-out motions
+  // have siblings at the same payload in the fit, found 99.5 % where the test
+  // split then had 96.5 %. False: folds by motion, as before.
+  bool calibrate_by_payload = true;
+  // The margin follows the error's local size: k * (floor + s(x)), s a second
+  // boosted model per quantity of the held-out |zhat - z| (`scale_rounds` rounds
+  // of depth `scale_depth`; 0 rounds = one margin per quantity, as before). A
+  // margin that fits the largest errors (jerk where a phase changes) is 5-10x too
+  // much where they are small (cruise).
+  int scale_rounds = 60;
+  int scale_depth = 6;
   int threads = 0;  // 0 = all cores
   std::uint64_t seed = 1;
   bool IsValid(std::string* why) const;
@@ -97,5 +109,14 @@ SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& data
 // k-fold cross-validation on the train split (Dataset::fold): the mean of each
 // fold's validation errors.
 SplitErrors cross_validate(ModelKind kind, const Dataset& dataset, int folds, const TrainingOptions& options);
+
+// The held-out rows of each calibration fold of `rows`. By payload: the distinct
+// payloads but the lightest and the heaviest, in turn (the i-th to fold i mod
+// folds), each fold holding out every row at its payloads; the two extremes stay
+// in every fit, since the test split's payloads lie between others and
+// extrapolation would calibrate for what it never asks. With fewer than
+// folds + 2 payloads, or by motion: whole motions, motion m to fold m mod folds.
+std::vector<std::vector<size_t>> calibration_folds(const Dataset& dataset, const std::vector<size_t>& rows,
+                                                   const TrainingOptions& options);
 
 }  // namespace twin::limiter
