@@ -50,7 +50,7 @@ struct TrainingOptions {
   // Conservative objective, eq. 3-3.
   // alpha = 0 by default: on the twin's recordings the exponential term buys
   // conservativeness at 50-4000x the squared error's MAE, the calibrated margin
-  // below at 2-7x (see README). gamma = 1.5, the thesis's Set 1.
+  // below at 1.5-8x (see README). gamma = 1.5, the thesis's Set 1.
   double alpha = 0.0;
   double gamma = 1.5;
   // Beyond eq. 3-3: after training, each prediction's magnitude is reduced by a
