@@ -24,6 +24,8 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--calibrate-share", o->training.calibrate_share,
                   "xgb_conservative: share of cross-validated predictions made conservative by a margin (0 = off)")
       ->capture_default_str();
+  cmd->add_option("--scale-quantile", o->training.scale_quantile, "xgb_conservative: the margin follows this quantile "
+                  "of the needed reduction (0 = the mean |error|)")->capture_default_str();
   cmd->add_option("--depth", o->training.xgb_depth, "tree depth (xgb, xgb_conservative)")->capture_default_str();
   cmd->add_option("--eta", o->training.xgb_eta, "learning rate (xgb, xgb_conservative)")->capture_default_str();
   cmd->add_option("--seed", o->training.seed, "training seed (row and column sampling)")->capture_default_str();
@@ -83,6 +85,7 @@ void register_train(CLI::App& app) {
   auto* json = new bool(false);
   add_learning_options(cmd, o);
   cmd->add_option("--cv", *folds, "also report k-fold cross-validation on the train split (k >= 2)");
+  cmd->add_flag("--cv-by-payload", o->cv_by_payload, "--cv's folds hold out whole payloads (default: whole motions)");
   cmd->add_flag("--json", *json, "print one JSON summary line last");
   cmd->callback([o, folds, json] {
     guarded("train", [&] {

@@ -84,19 +84,27 @@ json train_models(const LearningOptions& o, int cv_folds, const std::function<vo
   for (int axis : sim::parse_joints(o.joints)) {
     const limiter::Dataset d = limiter::build_dataset(data, axis, o.dataset_options());
     TrainedAxis trained{axis, d.rows(false).size(), {{"dataset_hash", d.hash}, {"rows", d.x.size()}, {"motions", d.motions.size()}}};
+    std::map<limiter::ModelKind, limiter::SplitErrors> cv;
     for (limiter::ModelKind kind : kinds) {
       double seconds = 0;
       o.train_and_save(kind, d, &seconds);
       json m = {{"seconds", seconds}, {"file", limiter::model_path(o.model, kind, axis)}};
       if (cv_folds >= 2) {
-        const limiter::SplitErrors cv = limiter::cross_validate(kind, d, cv_folds, o.training);
+        const limiter::SplitErrors& e = cv[kind] = limiter::cross_validate(kind, d, cv_folds, o.training, o.cv_by_payload);
+        m["cv_folds_by"] = o.cv_by_payload ? "payload" : "motion";
         for (int q = 0; q < limiter::kQuantities; ++q) {
-          m["cv_mae_pct"][limiter::quantity_name(q)] = cv.quantity[q].mae_pct;
-          m["cv_conservative_share"][limiter::quantity_name(q)] = cv.quantity[q].conservative_share;
+          m["cv_mae_pct"][limiter::quantity_name(q)] = e.quantity[q].mae_pct;
+          m["cv_conservative_share"][limiter::quantity_name(q)] = e.quantity[q].conservative_share;
         }
       }
       trained.json[limiter::to_string(kind)] = m;
     }
+    // The measure of a conservative model's cost: its MAE over the
+    // squared-error model's, on the same folds.
+    if (cv.count(limiter::ModelKind::kXgb) && cv.count(limiter::ModelKind::kXgbConservative))
+      for (int q = 0; q < limiter::kQuantities; ++q)
+        trained.json["xgb_conservative"]["cv_mae_over_xgb"][limiter::quantity_name(q)] =
+            cv[limiter::ModelKind::kXgbConservative].quantity[q].mae / cv[limiter::ModelKind::kXgb].quantity[q].mae;
     trained.json["envelope"] = {{"file", o.save_envelope(d)}};
     if (on_axis) on_axis(trained);
     out["axes"][models::axis_name(axis)] = trained.json;

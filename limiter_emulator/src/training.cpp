@@ -214,31 +214,53 @@ std::unique_ptr<BoundsPredictor> train_trees(ModelInfo info, const Dataset& d, c
   return make_forest_predictor(std::move(info), base, std::move(forests), std::move(scale));
 }
 
-// Squared-error trees of `label` (one per row of `rows`) from a constant start:
-// the margin's scale model.
-TreeEnsemble fit_scale(const Dataset& d, const std::vector<size_t>& rows, const std::vector<float>& label,
-                       const TrainingOptions& o) {
-  const Matrix m = feature_matrix(d, rows);
-  check(XGDMatrixSetFloatInfo(m.handle, "label", label.data(), rows.size()), "labels");
-  double mean = 0;
-  for (float l : label) mean += static_cast<double>(l) / label.size();
-  Booster b;
-  start_booster(&b, m, o);
-  set(b.handle, "base_score", number(mean));
-  set(b.handle, "max_depth", std::to_string(o.scale_depth));
-  set(b.handle, "eta", number(o.xgb_eta));
-  for (int round = 0; round < o.scale_rounds; ++round) check(XGBoosterUpdateOneIter(b.handle, round, m.handle), "update");
-  TreeEnsemble t = flatten(b.handle);
-  t.pack();
-  return t;
-}
-
 // The value below which `share` of `values` lie (values reordered).
 double quantile(std::vector<double>* values, double share) {
   if (values->empty()) return 0;
   const size_t k = std::min(values->size() - 1, static_cast<size_t>(std::ceil(share * values->size())));
   std::nth_element(values->begin(), values->begin() + k, values->end());
   return (*values)[k];
+}
+
+// The margin's scale model of `label` (one per row of `rows`): squared-error
+// trees from the mean or, with o.scale_quantile > 0, pinball-loss trees of that
+// quantile from the unconditional one.
+TreeEnsemble fit_scale(const Dataset& d, const std::vector<size_t>& rows, const std::vector<float>& label,
+                       const TrainingOptions& o) {
+  const Matrix m = feature_matrix(d, rows);
+  const size_t n = rows.size();
+  check(XGDMatrixSetFloatInfo(m.handle, "label", label.data(), n), "labels");
+  const bool pinball = o.scale_quantile > 0;
+  double start = 0;
+  for (float l : label) start += static_cast<double>(l) / n;
+  std::vector<double> sorted(label.begin(), label.end());
+  if (pinball) start = quantile(&sorted, o.scale_quantile);
+  // Pinball's gradient is +-1 whatever the label's size: a constant hessian of
+  // 1 / start makes a leaf's step a share of the quantile instead of 1.
+  const double curvature = 1 / std::max(start, 1e-9);
+  Booster b;
+  start_booster(&b, m, o);
+  set(b.handle, "base_score", number(start));
+  set(b.handle, "max_depth", std::to_string(o.scale_depth));
+  set(b.handle, "eta", number(o.xgb_eta));
+  // A leaf's quantile needs rows on both sides of it: 1 in 1 - tau above.
+  if (pinball) set(b.handle, "min_child_weight", number(std::ceil(20 / (1 - o.scale_quantile)) * curvature));
+  const PinballLoss loss{o.scale_quantile};
+  std::vector<float> grad(n), hess(n, static_cast<float>(curvature));
+  for (int round = 0; round < o.scale_rounds; ++round) {
+    if (!pinball) {
+      check(XGBoosterUpdateOneIter(b.handle, round, m.handle), "update");
+      continue;
+    }
+    bst_ulong length = 0;
+    const float* margin = nullptr;
+    check(XGBoosterPredict(b.handle, m.handle, 0, 0, 1, &length, &margin), "predict");
+    for (size_t i = 0; i < n; ++i) grad[i] = static_cast<float>(loss.gradient(margin[i], label[i]));
+    check(XGBoosterBoostOneIter(b.handle, m.handle, grad.data(), hess.data(), n), "boost");
+  }
+  TreeEnsemble t = flatten(b.handle);
+  t.pack();
+  return t;
 }
 
 struct Calibration {
@@ -291,12 +313,13 @@ Calibration calibrate(const Dataset& d, const std::vector<size_t>& rows, const T
   Calibration c;
   for (int q = 0; q < kQuantities; ++q) {
     std::vector<double> needed(n), size(n, 0.0);
-    std::vector<float> error(n);
+    std::vector<float> error(n);  // what the scale model learns: |zhat - z|, or needed for a quantile
     double mean_error = 0;
     for (size_t i = 0; i < n; ++i) {
       needed[i] = std::max(0.0, std::abs(zhat[i][q]) - std::abs(z[i][q]));
-      error[i] = static_cast<float>(std::abs(zhat[i][q] - z[i][q]));
-      mean_error += error[i] / static_cast<double>(n);
+      const double e = std::abs(zhat[i][q] - z[i][q]);
+      error[i] = static_cast<float>(o.scale_quantile > 0 ? needed[i] : e);
+      mean_error += e / static_cast<double>(n);
     }
     const bool scaled = o.scale_rounds > 0 && filled >= 2;
     if (scaled) {
@@ -370,6 +393,12 @@ std::vector<std::vector<size_t>> calibration_folds(const Dataset& d, const std::
   return folds;
 }
 
+double PinballLoss::value(double zhat, double z) const {
+  return z >= zhat ? tau * (z - zhat) : (1 - tau) * (zhat - z);
+}
+
+double PinballLoss::gradient(double zhat, double z) const { return z > zhat ? -tau : 1 - tau; }
+
 double ConservativeLoss::value(double zhat, double z) const {
   return (z - zhat) * (z - zhat) + alpha * std::exp(gamma * (zhat * zhat - z * z));
 }
@@ -400,6 +429,7 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (calibrate_share > 0 && calibrate_folds < 2) return fail("calibrate_folds: expected >= 2");
   if (scale_rounds < 0) return fail("scale_rounds: expected >= 0 (0 = one margin per quantity)");
   if (scale_depth < 1) return fail("scale_depth: expected >= 1, got " + std::to_string(scale_depth));
+  if (!(scale_quantile >= 0 && scale_quantile < 1)) return fail("scale_quantile: expected 0 (off) .. < 1");
   return true;
 }
 
@@ -417,7 +447,7 @@ std::string TrainingOptions::describe(ModelKind kind) const {
       if (kind == ModelKind::kXgbConservative)
         s << " alpha " << alpha << " gamma " << gamma << " calibrated share " << calibrate_share << " folds "
           << calibrate_folds << (calibrate_by_payload ? " by payload" : " by motion") << " scale rounds "
-          << scale_rounds << " depth " << scale_depth;
+          << scale_rounds << " depth " << scale_depth << " quantile " << scale_quantile;
       break;
   }
   return s.str();
@@ -479,11 +509,27 @@ SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& d, c
   return out;
 }
 
-SplitErrors cross_validate(ModelKind kind, const Dataset& d, int folds, const TrainingOptions& options) {
+SplitErrors cross_validate(ModelKind kind, const Dataset& d, int folds, const TrainingOptions& options,
+                           bool by_payload) {
   SplitErrors mean;
   std::vector<size_t> train, validate;
+  TrainingOptions split = options;
+  split.calibrate_folds = folds;
+  split.calibrate_by_payload = true;
+  const std::vector<size_t> all = d.rows(false);
+  const std::vector<std::vector<size_t>> payload_folds =
+      by_payload ? calibration_folds(d, all, split) : std::vector<std::vector<size_t>>{};
   for (int f = 0; f < folds; ++f) {
-    d.fold(f, folds, &train, &validate);
+    if (by_payload) {
+      validate = payload_folds[f];
+      std::vector<char> out(d.x.size(), 0);
+      for (size_t r : validate) out[r] = 1;
+      train.clear();
+      for (size_t r : all)
+        if (!out[r]) train.push_back(r);
+    } else {
+      d.fold(f, folds, &train, &validate);
+    }
     if (train.empty() || validate.empty())
       throw std::invalid_argument("cross-validation: " + std::to_string(folds) + " folds leave one empty");
     const SplitErrors e = evaluate_predictor(*train_predictor(kind, d, train, options), d, validate);

@@ -4,6 +4,7 @@
 // files, and allocation-free prediction.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <new>
 #include <random>
 #include <set>
+#include <utility>
 #include <unistd.h>
 
 #include "allocation_counter.hpp"
@@ -128,6 +130,34 @@ TEST(ConservativeLoss, GradientAndHessianMatchFiniteDifferences) {
     EXPECT_NEAR(hess, fd_h, 1e-5 * std::max(1.0, std::abs(hess)));
     EXPECT_GT(hess, 0);
   }
+}
+
+TEST(PinballLoss, GradientMatchesFiniteDifferencesAndTheMinimumIsTheQuantile) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> value(-1.5, 1.5), tau(0.01, 0.99);
+  const int n = property_count();
+  for (int k = 0; k < n; ++k) {
+    const PinballLoss loss{tau(rng)};
+    const double zhat = value(rng), z = value(rng), h = 1e-6;
+    if (std::abs(zhat - z) < 10 * h) continue;  // the kink
+    const double fd = (loss.value(zhat + h, z) - loss.value(zhat - h, z)) / (2 * h);
+    EXPECT_NEAR(loss.gradient(zhat, z), fd, 1e-6) << "tau " << loss.tau;
+  }
+  // Over a sample, the summed loss is least at its tau-quantile.
+  std::vector<double> sample(1000);
+  std::exponential_distribution<double> tail(1.0);
+  for (double& x : sample) x = tail(rng);
+  const PinballLoss loss{0.9};
+  auto total = [&](double zhat) {
+    double sum = 0;
+    for (double x : sample) sum += loss.value(zhat, x);
+    return sum;
+  };
+  std::vector<double> sorted = sample;
+  std::sort(sorted.begin(), sorted.end());
+  const double q90 = sorted[900];
+  EXPECT_LT(total(q90), total(q90 * 0.9));
+  EXPECT_LT(total(q90), total(q90 * 1.1));
 }
 
 TEST(ConservativeLoss, AlphaZeroIsTheSquaredError) {
@@ -403,15 +433,17 @@ TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOut
   const auto uncalibrated = train_predictor(ModelKind::kXgbConservative, d, train, o);
   o.calibrate_share = 0.95;
   const SplitErrors before = evaluate_predictor(*uncalibrated, d, d.rows(true));
-  for (int scale_rounds : {0, 30}) {
+  // One margin; k (floor + s) with s of the mean |error|; with s of a quantile of the needed reduction.
+  for (auto [scale_rounds, scale_quantile] : {std::pair{0, 0.0}, {30, 0.0}, {30, 0.9}}) {
     o.scale_rounds = scale_rounds;
+    o.scale_quantile = scale_quantile;
     const auto model = train_predictor(ModelKind::kXgbConservative, d, train, o);
     const SplitErrors after = evaluate_predictor(*model, d, d.rows(true));
     for (int q = 0; q < kQuantities; ++q) {
       SCOPED_TRACE(std::string(quantity_name(q)) + (scale_rounds ? ", scaled" : ", one margin"));
-      std::printf("[ measured ] %s, scale rounds %d: margin %.4g + %.4g s(x), test share %.3f -> %.3f, "
+      std::printf("[ measured ] %s, scale rounds %d quantile %.1f: margin %.4g + %.4g s(x), test share %.3f -> %.3f, "
                   "MAE %.4g -> %.4g\n",
-                  quantity_name(q), scale_rounds, model->info().margin[q], model->info().margin_scale[q],
+                  quantity_name(q), scale_rounds, scale_quantile, model->info().margin[q], model->info().margin_scale[q],
                   before.quantity[q].conservative_share, after.quantity[q].conservative_share,
                   before.quantity[q].mae, after.quantity[q].mae);
       EXPECT_GT(model->info().margin[q] + model->info().margin_scale[q], 0);
@@ -426,6 +458,20 @@ TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOut
     // The scale ensembles go through the file.
     expect_reloads_identically(*model, d, (dir_ / "scaled.json").string());
   }
+}
+
+TEST_F(LearningTest, CrossValidationByPayloadHoldsOutWholeInteriorPayloads) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const TrainingOptions o = small_training();
+  const SplitErrors by_motion = cross_validate(ModelKind::kXgb, d, 2, o);
+  const SplitErrors by_payload = cross_validate(ModelKind::kXgb, d, 2, o, true);
+  // By motion every train row is validated once; by payload the lightest and
+  // heaviest are only ever fitted.
+  EXPECT_EQ(by_motion.rows, d.rows(false).size());
+  EXPECT_GT(by_payload.rows, 0u);
+  EXPECT_LT(by_payload.rows, by_motion.rows);
+  for (int q = 0; q < kQuantities; ++q) EXPECT_GT(by_payload.quantity[q].mae, 0);
 }
 
 // A margin of any size and any scale prediction, even a negative one, only

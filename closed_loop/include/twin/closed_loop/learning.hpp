@@ -34,7 +34,9 @@ struct DeriveOptions {
 nlohmann::json derive_profile(const DeriveOptions& options);
 
 // --- train ---
-// Per axis: {dataset_hash, rows, motions, <kind>: {seconds, file[, cv_mae_pct]}, envelope: {file}}.
+// Per axis: {dataset_hash, rows, motions, <kind>: {seconds, file[, cv_folds_by, cv_mae_pct,
+// cv_conservative_share]}, envelope: {file}}; with --cv, xgb and xgb_conservative,
+// xgb_conservative.cv_mae_over_xgb.
 struct TrainedAxis {
   int axis = 0;
   size_t train_rows = 0;

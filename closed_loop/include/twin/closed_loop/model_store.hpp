@@ -61,6 +61,9 @@ struct LearningOptions {
   // `twin evaluate` only: recordings folders scored whole, as held out (e.g. with
   // another tool), in place of the test split of `data`.
   std::string test_data;
+  // `twin train --cv` only: folds that hold out whole payloads instead of whole
+  // motions (limiter::cross_validate).
+  bool cv_by_payload = false;
 
   // The recordings folders; the default grid is recorded for `joints` where
   // files are missing (resumable): for the commands that train.

@@ -33,6 +33,15 @@ struct ConservativeLoss {
   void derivatives(double zhat, double z, double* gradient, double* hessian) const;
 };
 
+// The tau-quantile's loss (pinball): tau (z - zhat) where z lies above zhat,
+// (1 - tau) (zhat - z) below; over a set of z it is least at their tau-quantile.
+// Its hessian is 0 wherever it exists, so boosting it takes a constant one.
+struct PinballLoss {
+  double tau = 0.5;
+  double value(double zhat, double z) const;
+  double gradient(double zhat, double z) const;  // d/dzhat, one-sided at z = zhat
+};
+
 struct TrainingOptions {
   // Random forest (thesis: 70 trees, depth 25).
   int rf_trees = 70;
@@ -73,6 +82,10 @@ struct TrainingOptions {
   // much where they are small (cruise).
   int scale_rounds = 60;
   int scale_depth = 6;
+  // > 0: s is instead a pinball-loss model of that quantile of the reduction a
+  // row needs, max(0, |zhat| - |z|), which follows the tail where the errors'
+  // mean does not (v's errors are heavy-tailed within each phase).
+  double scale_quantile = 0.9;
   int threads = 0;  // 0 = all cores
   std::uint64_t seed = 1;
   bool IsValid(std::string* why) const;
@@ -106,9 +119,12 @@ struct SplitErrors {
 };
 SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& dataset, const std::vector<size_t>& rows);
 
-// k-fold cross-validation on the train split (Dataset::fold): the mean of each
-// fold's validation errors.
-SplitErrors cross_validate(ModelKind kind, const Dataset& dataset, int folds, const TrainingOptions& options);
+// k-fold cross-validation on the train split: the mean of each fold's validation
+// errors. Folds by motion (Dataset::fold) keep siblings of every held-out motion,
+// at its payload, in the fit; folds by payload (calibration_folds) do not, as the
+// test split does not, so the two tell how much of a shift is the payload's.
+SplitErrors cross_validate(ModelKind kind, const Dataset& dataset, int folds, const TrainingOptions& options,
+                           bool by_payload = false);
 
 // The held-out rows of each calibration fold of `rows`. By payload: the distinct
 // payloads but the lightest and the heaviest, in turn (the i-th to fold i mod
