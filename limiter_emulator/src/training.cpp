@@ -380,7 +380,10 @@ std::vector<std::vector<size_t>> calibration_folds(const Dataset& d, const std::
   payloads.erase(std::unique(payloads.begin(), payloads.end()), payloads.end());
   const int k = o.calibrate_folds;
   std::vector<std::vector<size_t>> folds(k);
-  const bool by_payload = o.calibrate_by_payload && payloads.size() >= static_cast<size_t>(k) + 2;
+  const size_t interior = payloads.size() > 2 ? payloads.size() - 2 : 0;
+  const size_t most_held_out = (interior + k - 1) / k;
+  const bool by_payload = o.calibrate_by_payload && interior >= static_cast<size_t>(k) &&
+                          payloads.size() - most_held_out >= static_cast<size_t>(o.calibrate_min_fit_payloads);
   for (size_t r : rows) {
     const int m = motion_of[r];
     if (!by_payload) {
@@ -446,7 +449,8 @@ std::string TrainingOptions::describe(ModelKind kind) const {
       s << "rounds " << xgb_rounds << " depth " << xgb_depth << " eta " << xgb_eta << " seed " << seed;
       if (kind == ModelKind::kXgbConservative)
         s << " alpha " << alpha << " gamma " << gamma << " calibrated share " << calibrate_share << " folds "
-          << calibrate_folds << (calibrate_by_payload ? " by payload" : " by motion") << " scale rounds "
+          << calibrate_folds << (calibrate_by_payload ? " by payload" : " by motion") << " keeping "
+          << calibrate_min_fit_payloads << " payloads scale rounds "
           << scale_rounds << " depth " << scale_depth << " quantile " << scale_quantile;
       break;
   }
@@ -516,6 +520,7 @@ SplitErrors cross_validate(ModelKind kind, const Dataset& d, int folds, const Tr
   TrainingOptions split = options;
   split.calibrate_folds = folds;
   split.calibrate_by_payload = true;
+  split.calibrate_min_fit_payloads = 3;  // what is validated is the model's own fit, its calibration keeps the floor
   const std::vector<size_t> all = d.rows(false);
   const std::vector<std::vector<size_t>> payload_folds =
       by_payload ? calibration_folds(d, all, split) : std::vector<std::vector<size_t>>{};

@@ -392,6 +392,12 @@ TEST_F(LearningTest, CalibrationFoldsHoldOutWholeInteriorPayloads) {
     return -1.0;
   };
   TrainingOptions o;
+  // Six payloads, at most two held out: four stay in the fit, below the default
+  // floor, so the folds are by motion.
+  size_t every = 0;
+  for (const auto& f : calibration_folds(d, train, o)) every += f.size();
+  EXPECT_EQ(every, train.size());
+  o.calibrate_min_fit_payloads = 4;
   const auto folds = calibration_folds(d, train, o);
   ASSERT_EQ(folds.size(), 3u);
   std::vector<std::set<double>> held(3);
@@ -432,6 +438,7 @@ TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOut
   TrainingOptions o = small_training();
   const auto uncalibrated = train_predictor(ModelKind::kXgbConservative, d, train, o);
   o.calibrate_share = 0.95;
+  o.calibrate_min_fit_payloads = 4;  // this grid's six payloads leave four in each fit (by motion it reaches ~76 %)
   const SplitErrors before = evaluate_predictor(*uncalibrated, d, d.rows(true));
   // One margin; k (floor + s) with s of the mean |error|; with s of a quantile of the needed reduction.
   for (auto [scale_rounds, scale_quantile] : {std::pair{0, 0.0}, {30, 0.0}, {30, 0.9}}) {

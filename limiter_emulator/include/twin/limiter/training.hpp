@@ -75,6 +75,12 @@ struct TrainingOptions {
   // have siblings at the same payload in the fit, found 99.5 % where the test
   // split then had 96.5 %. False: folds by motion, as before.
   bool calibrate_by_payload = true;
+  // Folds by payload only while every fit keeps this many payloads: the tool's
+  // inertia and CoM are functions of the payload, so on four the linear base under
+  // the trees fits them exactly and runs off between them (inside a cross-
+  // validation by payload, a fit on 0, 56, 126 and 176 kg predicted v 1781 target
+  // scales at 36 kg, where it is 0.002, and every margin followed).
+  int calibrate_min_fit_payloads = 6;
   // The margin follows the error's local size: k * (floor + s(x)), s a second
   // boosted model per quantity of the held-out |zhat - z| (`scale_rounds` rounds
   // of depth `scale_depth`; 0 rounds = one margin per quantity, as before). A
@@ -130,8 +136,10 @@ SplitErrors cross_validate(ModelKind kind, const Dataset& dataset, int folds, co
 // payloads but the lightest and the heaviest, in turn (the i-th to fold i mod
 // folds), each fold holding out every row at its payloads; the two extremes stay
 // in every fit, since the test split's payloads lie between others and
-// extrapolation would calibrate for what it never asks. With fewer than
-// folds + 2 payloads, or by motion: whole motions, motion m to fold m mod folds.
+// extrapolation would calibrate for what it never asks. When a fold's fit would
+// keep fewer than calibrate_min_fit_payloads payloads, or by motion: whole motions, motion m
+// to fold m mod folds.
+// (TrainingOptions::calibrate_min_fit_payloads says why).
 std::vector<std::vector<size_t>> calibration_folds(const Dataset& dataset, const std::vector<size_t>& rows,
                                                    const TrainingOptions& options);
 
