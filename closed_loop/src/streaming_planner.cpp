@@ -315,6 +315,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   p.plan = make_planner(spec, &robot);
   p.follows = spec.planner == PlannerKind::kFollow || spec.moving_target;
   const bool ours = plans_from_limits(spec.planner);
+  const ThesisSettings thesis = parse_thesis_options(spec.thesis_options);
   const models::Payload payload = sim::declared_payload(spec.motion);
   const JointVector& start_ = motion_.start;
   const JointVector& target_ = motion_.target;
@@ -339,7 +340,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       p.source = std::make_unique<planner::LimiterBounds>(*p.envelope);
     }
   } else if (spec.bounds == BoundsKind::kOracle) {
-    p.source = std::make_unique<OracleBounds>(motion_.ptp_profile, parse_thesis_options(spec.thesis_options).delay);
+    p.source = std::make_unique<OracleBounds>(motion_.ptp_profile, thesis.delay);
   } else {
     std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
     std::array<limiter::MotionContext, kAxes> contexts;
@@ -367,7 +368,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
     p.in.max_velocity[i] = robot.axes[i].rated_velocity;
   }
   // The thesis's v_adm_max is the peak its derivation gave (table 2-8), not the rated one.
-  if (!ours && spec.bounds != BoundsKind::kReal && parse_thesis_options(spec.thesis_options).profile_vmax)
+  if (!ours && spec.bounds != BoundsKind::kReal && thesis.profile_vmax)
     for (int axis : axes) {
       p.in.max_velocity[axis] = 0;
       for (const planner::State& x : motion_.ptp_profile)
