@@ -175,7 +175,7 @@ Result TargetFollower::begin(const InputParameter& input) {
   begun_ = true;
   limits_known_ = false;
   have_last_target_ = false;
-  held_ = {}, landed_at_rest_ = {};
+  landed_at_rest_ = {};
   fast_ = {};
   landing_cycles_ = search_cycles_ = 0;
   return Result::kWorking;
@@ -326,7 +326,6 @@ Result TargetFollower::prepare(const InputParameter& input, BoundsSource& bounds
         std::clamp(input.target[i], options_.lower[i] + options_.clearance, options_.upper[i] - options_.clearance);
     double target_velocity = have_last_target_ ? (target - last_target_[i]) / cycle_ : 0;
     if (std::abs(target_velocity) > limits_[i].v) target_velocity = 0;  // a jump: faster than the axis may go
-    held_[i] = have_last_target_ && target == last_target_[i];
     last_target_[i] = target;
     aim_[i] = {target, target_velocity};
   }

@@ -112,9 +112,6 @@ class TargetFollower final : public Planner {
   const AxisPlanLimits& limits(int axis) const { return limits_[axis]; }
   bool moving(int axis) const { return moving_[axis]; }
   double cycle() const { return cycle_; }
-  // On its target at rest, or landing on it exactly, since the last cycle, and
-  // the target has not moved since: nothing is left to plan on that axis.
-  bool settling(int axis) const { return landed_at_rest_[axis] && held_[axis]; }
 
  private:
   Result read_limits(const State& state, BoundsSource& bounds);
@@ -131,7 +128,7 @@ class TargetFollower final : public Planner {
   JointVector last_target_{};                 // the last cycle's (clamped) target
   bool have_last_target_ = false;
   std::array<Aim, kAxes> aim_{};              // this cycle's, from prepare()
-  std::array<bool, kAxes> held_{}, landed_at_rest_{};
+  std::array<bool, kAxes> landed_at_rest_{};
   bool begun_ = false, limits_known_ = false;
   long landing_cycles_ = 0, search_cycles_ = 0;
 };
