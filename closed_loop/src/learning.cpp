@@ -181,6 +181,16 @@ json evaluate_models(const LearningOptions& o, const std::string& predictions_di
         m["train"][limiter::quantity_name(q)] = errors_json(e.train.quantity[q]);
         m["test"][limiter::quantity_name(q)] = errors_json(e.test.quantity[q]);
       }
+      if (kind == limiter::ModelKind::kXgbConservative) {
+        // The margin scaled to exactly the 99 % on the scored rows: the cost
+        // of its shape alone, the calibration's k set aside.
+        const limiter::MarginAtShare at = limiter::margin_at_share(*model, test, test.rows(true), 0.99);
+        for (int q = 0; q < limiter::kQuantities; ++q) {
+          json& x = m["test_at_99"][limiter::quantity_name(q)];
+          x = errors_json(at.errors.quantity[q]);
+          x["margin_factor"] = at.factor[q];
+        }
+      }
       if (!predictions_dir.empty()) write_predictions(predictions_dir, *model, test);
     }
     const limiter::EnvelopeModel envelope = require_envelope(o, d);

@@ -57,14 +57,21 @@ class ForestPredictor final : public BoundsPredictor {
   }
 
   Status predict_transformed(const FeatureVector& x, std::array<double, kQuantities>* out) const override {
-    predict_linear(base_, x, out);
+    std::array<double, kQuantities> margin;
+    predict_unshrunk(x, out, &margin);
+    for (int q = 0; q < kQuantities; ++q) (*out)[q] = std::copysign(std::max(0.0, std::abs((*out)[q]) - margin[q]), (*out)[q]);
+    return Status::kOk;
+  }
+
+  Status predict_unshrunk(const FeatureVector& x, std::array<double, kQuantities>* unshrunk,
+                          std::array<double, kQuantities>* margin) const override {
+    predict_linear(base_, x, unshrunk);
     std::array<float, kFeatures> xf;
     for (int f = 0; f < kFeatures; ++f) xf[f] = static_cast<float>(x[f]);
     for (int q = 0; q < kQuantities; ++q) {
-      double& z = (*out)[q];
-      z += static_cast<double>(forests_[q].evaluate(xf.data())) * info_.target_scale[q];
+      (*unshrunk)[q] += static_cast<double>(forests_[q].evaluate(xf.data())) * info_.target_scale[q];
       const double size = std::max(0.0, static_cast<double>(scale_[q].evaluate(xf.data()))) * info_.target_scale[q];
-      z = std::copysign(std::max(0.0, std::abs(z) - info_.margin[q] - info_.margin_scale[q] * size), z);
+      (*margin)[q] = info_.margin[q] + info_.margin_scale[q] * size;
     }
     return Status::kOk;
   }
@@ -176,6 +183,12 @@ Status BoundsPredictor::predict(const FeatureVector& x, Bounds* out) const {
   const double n = target_factor(x[0], x[2], info_.payload_transform);
   for (int q = 0; q < kQuantities; ++q) out->value[q] = z[q] / n;
   return Status::kOk;
+}
+
+Status BoundsPredictor::predict_unshrunk(const FeatureVector& x, std::array<double, kQuantities>* unshrunk,
+                                        std::array<double, kQuantities>* margin) const {
+  margin->fill(0);
+  return predict_transformed(x, unshrunk);
 }
 
 std::unique_ptr<BoundsPredictor> make_linear_predictor(ModelInfo info, const LinearParameters& parameters) {

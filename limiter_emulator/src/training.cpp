@@ -378,12 +378,13 @@ std::vector<std::vector<size_t>> calibration_folds(const Dataset& d, const std::
   for (size_t r : rows) payloads.push_back(d.motions[motion_of[r]].payload_kg);
   std::sort(payloads.begin(), payloads.end());
   payloads.erase(std::unique(payloads.begin(), payloads.end()), payloads.end());
-  const int k = o.calibrate_folds;
-  std::vector<std::vector<size_t>> folds(k);
   const size_t interior = payloads.size() > 2 ? payloads.size() - 2 : 0;
-  const size_t most_held_out = (interior + k - 1) / k;
-  const bool by_payload = o.calibrate_by_payload && interior >= static_cast<size_t>(k) &&
+  const int k_by_payload = o.calibrate_folds > 0 ? o.calibrate_folds : static_cast<int>(interior);
+  const size_t most_held_out = k_by_payload > 0 ? (interior + k_by_payload - 1) / k_by_payload : interior;
+  const bool by_payload = o.calibrate_by_payload && k_by_payload >= 2 && interior >= static_cast<size_t>(k_by_payload) &&
                           payloads.size() - most_held_out >= static_cast<size_t>(o.calibrate_min_fit_payloads);
+  const int k = by_payload ? k_by_payload : (o.calibrate_folds > 0 ? o.calibrate_folds : 3);
+  std::vector<std::vector<size_t>> folds(k);
   for (size_t r : rows) {
     const int m = motion_of[r];
     if (!by_payload) {
@@ -429,7 +430,8 @@ bool TrainingOptions::IsValid(std::string* why) const {
   if (!(gamma >= 0 && gamma <= 50)) return fail("gamma: expected 0..50, got " + number(gamma));
   if (threads < 0) return fail("threads: expected >= 0 (0 = all cores)");
   if (!(calibrate_share >= 0 && calibrate_share < 1)) return fail("calibrate_share: expected 0 (off) .. < 1");
-  if (calibrate_share > 0 && calibrate_folds < 2) return fail("calibrate_folds: expected >= 2");
+  if (calibrate_share > 0 && (calibrate_folds < 0 || calibrate_folds == 1))
+    return fail("calibrate_folds: expected 0 (one per payload) or >= 2, got " + std::to_string(calibrate_folds));
   if (scale_rounds < 0) return fail("scale_rounds: expected >= 0 (0 = one margin per quantity)");
   if (scale_depth < 1) return fail("scale_depth: expected >= 1, got " + std::to_string(scale_depth));
   if (!(scale_quantile >= 0 && scale_quantile < 1)) return fail("scale_quantile: expected 0 (off) .. < 1");
@@ -449,7 +451,8 @@ std::string TrainingOptions::describe(ModelKind kind) const {
       s << "rounds " << xgb_rounds << " depth " << xgb_depth << " eta " << xgb_eta << " seed " << seed;
       if (kind == ModelKind::kXgbConservative)
         s << " alpha " << alpha << " gamma " << gamma << " calibrated share " << calibrate_share << " folds "
-          << calibrate_folds << (calibrate_by_payload ? " by payload" : " by motion") << " keeping "
+          << (calibrate_folds > 0 ? std::to_string(calibrate_folds) : "one per payload")
+          << (calibrate_by_payload ? " by payload" : " by motion") << " keeping "
           << calibrate_min_fit_payloads << " payloads scale rounds "
           << scale_rounds << " depth " << scale_depth << " quantile " << scale_quantile;
       break;
@@ -482,33 +485,86 @@ std::unique_ptr<BoundsPredictor> train_predictor(ModelKind kind, const Dataset& 
   return model;
 }
 
+namespace {
+
+// Sums of one quantity's errors over rows; finish() turns them into QuantityErrors.
+struct ErrorSums {
+  QuantityErrors e;
+  size_t rows = 0, conservative = 0;
+  void add(double bound, double truth) {
+    const double err = std::abs(bound - truth);
+    e.max_err = std::max(e.max_err, err);
+    e.mae += err;
+    e.largest = std::max(e.largest, std::abs(truth));
+    conservative += bound * bound <= truth * truth;
+    ++rows;
+  }
+  QuantityErrors finish() const {
+    QuantityErrors out = e;
+    if (rows == 0) return out;
+    out.mae /= rows;
+    const double ref = out.largest > 0 ? out.largest : 1.0;
+    out.max_err_pct = 100 * out.max_err / ref;
+    out.mae_pct = 100 * out.mae / ref;
+    out.conservative_share = static_cast<double>(conservative) / rows;
+    return out;
+  }
+};
+
+[[noreturn]] void non_finite_row(const Dataset& d, size_t r) {
+  throw std::runtime_error("evaluate: row " + std::to_string(r) + " of " + d.motions.front().file +
+                           "'s dataset has a non-finite feature");
+}
+
+}  // namespace
+
 SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& d, const std::vector<size_t>& rows) {
   SplitErrors out;
   out.rows = rows.size();
-  std::array<size_t, kQuantities> conservative{};
+  std::array<ErrorSums, kQuantities> sums;
   for (size_t r : rows) {
     Bounds b;
-    if (model.predict(d.x[r], &b) != Status::kOk)
-      throw std::runtime_error("evaluate: row " + std::to_string(r) + " of " + d.motions.front().file +
-                               "'s dataset has a non-finite feature");
-    for (int q = 0; q < kQuantities; ++q) {
-      QuantityErrors& e = out.quantity[q];
-      const double truth = d.y[r][q] / d.factor[r];
-      const double err = std::abs(b.value[q] - truth);
-      e.max_err = std::max(e.max_err, err);
-      e.mae += err;
-      e.largest = std::max(e.largest, std::abs(truth));
-      if (b.value[q] * b.value[q] <= truth * truth) ++conservative[q];
-    }
+    if (model.predict(d.x[r], &b) != Status::kOk) non_finite_row(d, r);
+    for (int q = 0; q < kQuantities; ++q) sums[q].add(b.value[q], d.y[r][q] / d.factor[r]);
   }
+  for (int q = 0; q < kQuantities; ++q) out.quantity[q] = sums[q].finish();
+  return out;
+}
+
+MarginAtShare margin_at_share(const BoundsPredictor& model, const Dataset& d, const std::vector<size_t>& rows,
+                              double share) {
+  if (!(share > 0 && share <= 1)) throw std::invalid_argument("margin_at_share: expected 0 < share <= 1");
+  const size_t n = rows.size();
+  std::vector<std::array<double, kQuantities>> unshrunk(n), margin(n);
+  for (size_t i = 0; i < n; ++i) {
+    for (double value : d.x[rows[i]])
+      if (!std::isfinite(value)) non_finite_row(d, rows[i]);
+    model.predict_unshrunk(d.x[rows[i]], &unshrunk[i], &margin[i]);
+  }
+  MarginAtShare out;
+  out.errors.rows = n;
   for (int q = 0; q < kQuantities; ++q) {
-    QuantityErrors& e = out.quantity[q];
-    if (rows.empty()) break;
-    e.mae /= rows.size();
-    const double ref = e.largest > 0 ? e.largest : 1.0;
-    e.max_err_pct = 100 * e.max_err / ref;
-    e.mae_pct = 100 * e.mae / ref;
-    e.conservative_share = static_cast<double>(conservative[q]) / rows.size();
+    auto errors = [&](double factor) {
+      ErrorSums sums;
+      for (size_t i = 0; i < n; ++i) {
+        const double u = unshrunk[i][q];
+        const double z = std::copysign(std::max(0.0, std::abs(u) - factor * margin[i][q]), u);
+        sums.add(z / d.factor[rows[i]], d.y[rows[i]][q] / d.factor[rows[i]]);
+      }
+      return sums.finish();
+    };
+    bool any_margin = false;
+    for (size_t i = 0; i < n; ++i) any_margin |= margin[i][q] > 0;
+    double lo = 0, hi = 1;
+    // A larger factor never makes a row less conservative; past the largest
+    // |unshrunk| / margin every prediction with a margin is 0.
+    while (any_margin && errors(hi).conservative_share < share && hi < 1e12) hi *= 2;
+    for (int step = 0; any_margin && step < 60; ++step) {
+      const double mid = 0.5 * (lo + hi);
+      (errors(mid).conservative_share >= share ? hi : lo) = mid;
+    }
+    out.factor[q] = any_margin ? hi : 0;
+    out.errors.quantity[q] = errors(out.factor[q]);
   }
   return out;
 }

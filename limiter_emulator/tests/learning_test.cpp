@@ -392,12 +392,23 @@ TEST_F(LearningTest, CalibrationFoldsHoldOutWholeInteriorPayloads) {
     return -1.0;
   };
   TrainingOptions o;
-  // Six payloads, at most two held out: four stay in the fit, below the default
-  // floor, so the folds are by motion.
+  // Six payloads, one held out (the default, one fold per interior payload): five
+  // stay in the fit, below the default floor of six, so the folds are by motion.
+  const auto default_folds = calibration_folds(d, train, o);
+  EXPECT_EQ(default_folds.size(), 3u);
   size_t every = 0;
-  for (const auto& f : calibration_folds(d, train, o)) every += f.size();
+  for (const auto& f : default_folds) every += f.size();
   EXPECT_EQ(every, train.size());
   o.calibrate_min_fit_payloads = 4;
+  const auto one_out = calibration_folds(d, train, o);
+  ASSERT_EQ(one_out.size(), 4u);
+  const double interior_payloads[] = {16, 36, 56, 106};
+  for (int f = 0; f < 4; ++f) {
+    std::set<double> payloads;
+    for (size_t r : one_out[f]) payloads.insert(payload_of(r));
+    EXPECT_EQ(payloads, (std::set<double>{interior_payloads[f]})) << "fold " << f;
+  }
+  o.calibrate_folds = 3;
   const auto folds = calibration_folds(d, train, o);
   ASSERT_EQ(folds.size(), 3u);
   std::vector<std::set<double>> held(3);
@@ -431,6 +442,42 @@ TEST_F(LearningTest, CalibrationFoldsHoldOutWholeInteriorPayloads) {
   EXPECT_EQ(few_rows, train.size());
 }
 
+TEST_F(LearningTest, TheMarginAtAShareIsTheSmallestFactorOnTheMarginThatReachesIt) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const auto train = d.rows(false), test = d.rows(true);
+  TrainingOptions o = small_training();
+  o.calibrate_share = 0.95;
+  o.calibrate_min_fit_payloads = 4;
+  o.calibrate_folds = 3;
+  const auto model = train_predictor(ModelKind::kXgbConservative, d, train, o);
+  const SplitErrors as_trained = evaluate_predictor(*model, d, test);
+  for (int q = 0; q < kQuantities; ++q) {
+    SCOPED_TRACE(quantity_name(q));
+    const double reached = as_trained.quantity[q].conservative_share;
+    const MarginAtShare at = margin_at_share(*model, d, test, reached);
+    EXPECT_GT(at.factor[q], 0);
+    EXPECT_LE(at.factor[q], 1 + 1e-9);  // the calibrated margin reaches it, so no more is needed
+    EXPECT_GE(at.errors.quantity[q].conservative_share, reached);
+    EXPECT_LE(at.errors.quantity[q].mae, as_trained.quantity[q].mae * (1 + 1e-12));
+    const double higher = std::min(1.0, reached + 0.02);
+    const MarginAtShare more = margin_at_share(*model, d, test, higher);
+    EXPECT_GT(more.factor[q], at.factor[q]);
+    EXPECT_GE(more.errors.quantity[q].conservative_share, higher);
+    EXPECT_GT(more.errors.quantity[q].mae, at.errors.quantity[q].mae);
+  }
+  // Without a margin: factor 0 and the plain errors.
+  const auto plain = train_predictor(ModelKind::kXgb, d, train, o);
+  const MarginAtShare none = margin_at_share(*plain, d, test, 0.99);
+  const SplitErrors plain_errors = evaluate_predictor(*plain, d, test);
+  for (int q = 0; q < kQuantities; ++q) {
+    EXPECT_EQ(none.factor[q], 0);
+    EXPECT_DOUBLE_EQ(none.errors.quantity[q].mae, plain_errors.quantity[q].mae);
+  }
+  EXPECT_THROW(margin_at_share(*model, d, test, 0), std::invalid_argument);
+  EXPECT_THROW(margin_at_share(*model, d, test, 1.5), std::invalid_argument);
+}
+
 TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOutPayloads) {
   write_grid();
   const Dataset d = build_dataset(dir_.string(), 0);
@@ -439,6 +486,9 @@ TEST_F(LearningTest, TheCalibratedMarginMakesTheChosenShareConservativeOnHeldOut
   const auto uncalibrated = train_predictor(ModelKind::kXgbConservative, d, train, o);
   o.calibrate_share = 0.95;
   o.calibrate_min_fit_payloads = 4;  // this grid's six payloads leave four in each fit (by motion it reaches ~76 %)
+  // Three folds: one payload out leaves five in the fit, and on gaps this wide the
+  // held-out errors are smaller than the test payloads' (the jerk reached 0.90).
+  o.calibrate_folds = 3;
   const SplitErrors before = evaluate_predictor(*uncalibrated, d, d.rows(true));
   // One margin; k (floor + s) with s of the mean |error|; with s of a quantile of the needed reduction.
   for (auto [scale_rounds, scale_quantile] : {std::pair{0, 0.0}, {30, 0.0}, {30, 0.9}}) {

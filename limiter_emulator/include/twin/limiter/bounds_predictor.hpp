@@ -67,6 +67,11 @@ class BoundsPredictor {
   Status predict(const FeatureVector& x, Bounds* out) const;
   // The same in the model's own (transformed) target space.
   virtual Status predict_transformed(const FeatureVector& x, std::array<double, kQuantities>* out) const = 0;
+  // Before the margin: the model's prediction and the margin it would take off
+  // (>= 0, both transformed), so that predict_transformed is
+  // sign(unshrunk) max(0, |unshrunk| - margin). A model without one gives 0.
+  virtual Status predict_unshrunk(const FeatureVector& x, std::array<double, kQuantities>* unshrunk,
+                                  std::array<double, kQuantities>* margin) const;
 
   // The model parameters as JSON text (the "model" field of the file).
   virtual std::string parameters_json() const = 0;

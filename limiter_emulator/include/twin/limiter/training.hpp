@@ -69,7 +69,12 @@ struct TrainingOptions {
   // near zero: where z is noise around 0, zhat^2 <= z^2 is a coin toss unless zhat
   // is 0, and the exponential term's pull vanishes with zhat.
   double calibrate_share = 0.995;
-  int calibrate_folds = 3;
+  // 0: by payload, one fold per interior payload (leave one out); by motion, 3.
+  // Each held-out payload then sits in a gap twice the width of the one a new
+  // payload between two recorded ones does; with 3 folds by payload (two or three
+  // held out at once) the gaps were wider still and the test split's shares came
+  // out at 99.5-100 % for the jerk at 2.9-5.1x xgb's MAE (README).
+  int calibrate_folds = 0;
   // The folds hold out whole payloads (calibration_folds): the test split's
   // payloads are never in the fit, and folds by motion, whose held-out motions
   // have siblings at the same payload in the fit, found 99.5 % where the test
@@ -124,6 +129,19 @@ struct SplitErrors {
   size_t rows = 0;
 };
 SplitErrors evaluate_predictor(const BoundsPredictor& model, const Dataset& dataset, const std::vector<size_t>& rows);
+
+// A margin's cost with its calibration set aside: the factor on every row's
+// margin (predict_unshrunk) that makes exactly `share` of `rows` conservative,
+// the smallest such by bisection, and the errors with it. On the test split it
+// says how much of a conservative model's cost over xgb is its calibrated k
+// (which held-out payloads set) and how much the margin's shape. A quantity
+// without a margin keeps factor 0 and its plain errors.
+struct MarginAtShare {
+  std::array<double, kQuantities> factor{};
+  SplitErrors errors;
+};
+MarginAtShare margin_at_share(const BoundsPredictor& model, const Dataset& dataset, const std::vector<size_t>& rows,
+                              double share);
 
 // k-fold cross-validation on the train split: the mean of each fold's validation
 // errors. Folds by motion (Dataset::fold) keep siblings of every held-out motion,
