@@ -24,6 +24,8 @@ void add_learning_options(CLI::App* cmd, LearningOptions* o) {
   cmd->add_option("--calibrate-share", o->training.calibrate_share,
                   "xgb_conservative: share of cross-validated predictions made conservative by a margin (0 = off)")
       ->capture_default_str();
+  cmd->add_option("--calibrate-folds", o->training.calibrate_folds,
+                  "xgb_conservative: calibration folds (0 = one per interior payload)")->capture_default_str();
   cmd->add_option("--scale-quantile", o->training.scale_quantile, "xgb_conservative: the margin follows this quantile "
                   "of the needed reduction (0 = the mean |error|)")->capture_default_str();
   cmd->add_option("--depth", o->training.xgb_depth, "tree depth (xgb, xgb_conservative)")->capture_default_str();

@@ -393,7 +393,7 @@ TEST_F(LearningTest, CalibrationFoldsHoldOutWholeInteriorPayloads) {
   };
   TrainingOptions o;
   // Six payloads, one held out (the default, one fold per interior payload): five
-  // stay in the fit, below the default floor of six, so the folds are by motion.
+  // stay in the fit, below the default floor of seven, so the folds are by motion.
   const auto default_folds = calibration_folds(d, train, o);
   EXPECT_EQ(default_folds.size(), 3u);
   size_t every = 0;

@@ -81,11 +81,12 @@ struct TrainingOptions {
   // split then had 96.5 %. False: folds by motion, as before.
   bool calibrate_by_payload = true;
   // Folds by payload only while every fit keeps this many payloads: the tool's
-  // inertia and CoM are functions of the payload, so on four the linear base under
+  // inertia and CoM are functions of the payload, so on few the linear base under
   // the trees fits them exactly and runs off between them (inside a cross-
   // validation by payload, a fit on 0, 56, 126 and 176 kg predicted v 1781 target
-  // scales at 36 kg, where it is 0.002, and every margin followed).
-  int calibrate_min_fit_payloads = 6;
+  // scales at 36 kg, where it is 0.002, and every margin followed; fits on six of
+  // the grid's payloads, one held out, made v's MAE 5,000-63,000x xgb's).
+  int calibrate_min_fit_payloads = 7;
   // The margin follows the error's local size: k * (floor + s(x)), s a second
   // boosted model per quantity of the held-out |zhat - z| (`scale_rounds` rounds
   // of depth `scale_depth`; 0 rounds = one margin per quantity, as before). A
