@@ -9,6 +9,11 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 option(KR210_TWIN_BUILD_TESTS "Build the tests (needs GoogleTest)" ON)
+option(KR210_TWIN_BUILD_PYTHON "Build the Python module kr210_twin (needs pybind11 and python3-dev)" ON)
+if(KR210_TWIN_BUILD_PYTHON)
+  # The module links the static libraries into a shared object.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # Each folder finds the packages it uses. The libraries are installed as the CMake
 # package kr210_twin (cmake/kr210_twin-config.cmake.in): one targets file per part,
@@ -55,6 +60,9 @@ add_subdirectory(closed_loop)
 add_subdirectory(benchmarks)
 add_subdirectory(demo)
 add_subdirectory(plots)
+if(KR210_TWIN_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(KR210_TWIN_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

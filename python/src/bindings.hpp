@@ -1,0 +1,13 @@
+// The parts of the module kr210_twin, one per library they bind.
+#pragma once
+#include <pybind11/pybind11.h>
+
+namespace twin::python {
+
+namespace py = pybind11;
+
+// Robot (the tool it carries and the cell it plays), PTP and program runs on the
+// emulated controller, and the Motion they return.
+void bind_sim(py::module_& m);
+
+}  // namespace twin::python
