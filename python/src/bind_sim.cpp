@@ -135,6 +135,12 @@ py::array axes_view(py::object self) {
 
 void bind_sim(py::module_& m) {
   m.attr("axis_names") = std::vector<std::string>{"A1", "A2", "A3", "A4", "A5", "A6", "E1"};
+  m.attr("poses") = sim::pose_names();
+  m.def("grid_payloads", [](const std::string& pose) {
+    const std::vector<double>& payloads = sim::grid_payloads(pose);
+    if (payloads.empty()) throw std::invalid_argument("--pose: unknown pose \"" + pose + "\" (expected transp, shorter, conf1 or conf2)");
+    return payloads;
+  }, py::arg("pose"), "Thesis table 2-7: the payloads (kg) recorded for a pose.");
 
   py::class_<Motion, std::shared_ptr<Motion>>(m, "Motion",
                                               "A run on the emulated controller as RSI records it: every 4 ms cycle's "
