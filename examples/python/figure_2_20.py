@@ -34,6 +34,9 @@ def write_new(path, write):
     os.close(fd)
     try:
         write(temporary)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)  # mkstemp's 0600 is for while it is being written
         os.replace(temporary, path)
     except BaseException:
         os.unlink(temporary)
