@@ -160,7 +160,9 @@ ExperimentResult run_experiment(const models::RobotDescription& robot, const Exp
   KrC4 controller(twin, truth.limiter());
   ProgramOptions program;
   program.speed = spec.speed_percent / 100.0;
-  out.program = controller.run(out.start, {out.target, out.start}, program);
+  std::vector<ProgramMotion> motions;
+  for (const JointVector& to : {out.target, out.start}) motions.push_back({to, program.speed, program.rest_cycles});
+  out.program = controller.run(out.start, motions, program.rest_cycles, &out.step_end);
   if (!out.program.ok()) throw std::runtime_error("controller: " + out.program.error);
 
   limiter::Recording& rec = out.recording;

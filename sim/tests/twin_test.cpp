@@ -40,5 +40,22 @@ TEST_F(TwinTest, FollowingErrorAtSpeedIsLikeTable2_3) {
   EXPECT_LT(worst, 0.1);
 }
 
+// The Python module's Limiter.along() begins each PTP where the controller did.
+TEST_F(TwinTest, AnExperimentSaysWhereEachOfItsTwoPtpsEnded) {
+  const models::RobotDescription robot = models::load_default_robot();
+  ExperimentSpec spec;
+  spec.joints = {5};
+  const ExperimentResult r = run_experiment(robot, spec);
+  ASSERT_EQ(r.step_end.size(), 2u);
+  EXPECT_EQ(r.step_end.back(), r.program.time.size());
+  ASSERT_LT(r.step_end[0], r.step_end[1]);
+  // The last cycle of the out PTP's rest holds the target; the next one leaves it.
+  const CycleSetpoint& held = r.program.commanded[r.step_end[0] - 1];
+  const CycleSetpoint& left = r.program.commanded[r.step_end[0] + 1];
+  EXPECT_DOUBLE_EQ(held.axis[5].q, r.target[5]);
+  EXPECT_EQ(held.axis[5].v, 0.0);
+  EXPECT_NE(left.axis[5].v, 0.0);
+}
+
 }  // namespace
 }  // namespace twin::sim

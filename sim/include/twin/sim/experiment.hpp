@@ -54,6 +54,9 @@ struct ExperimentResult {
   limiter::Recording recording;
   ProgramResult program;
   JointVector start{}, target{};       // SI
+  // Per PTP (out, then back): cycles recorded when its rest ended, as
+  // ProgramRun::step_end; the next PTP's begin_motion comes right after.
+  std::vector<size_t> step_end;
 };
 
 // The tool the user declared: their load data, or the thesis's barbell. Inline:
