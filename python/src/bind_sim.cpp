@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
+#include "sim_types.hpp"
 #include "twin/limiter/derivation.hpp"
 #include "twin/models/load_data.hpp"
 #include "twin/models/robot.hpp"
@@ -18,25 +19,6 @@
 namespace twin::python {
 
 namespace {
-
-// What a run needs besides its motion: the nominal robot, the tool the user
-// declares and the cell the twin plays (which the learner never sees).
-struct Robot {
-  std::shared_ptr<const models::RobotDescription> description;
-  std::optional<models::LoadData> tool;
-  double payload_kg = 76;
-  double disc_offset_m = 0;
-  bool tool_named = false;  // tool= or payload= given: a program, which names its own, refuses it
-  sim::TruthSpec truth;
-};
-
-// A run as a recording measures it, with the thesis's derivatives of every axis.
-struct Motion {
-  limiter::Recording recording;
-  std::vector<std::string> joints;  // the moving axes
-  std::vector<double> v, a, j;      // samples x 7, row by row
-  std::vector<size_t> step_end;     // programs: samples recorded when each step's rest ended
-};
 
 models::LoadData tool_from(const py::object& tool) {
   if (py::isinstance<py::str>(tool)) return models::read_load_data(tool.cast<std::string>());
@@ -103,7 +85,10 @@ std::shared_ptr<Motion> run_ptp(const Robot& r, const std::string& joints, const
   spec.truth = r.truth;
   const limiter::DerivationOptions o = derivation(cutoff_hz, order);
   auto m = std::make_shared<Motion>();
-  m->recording = sim::run_experiment(*r.description, spec).recording;
+  sim::ExperimentResult run = sim::run_experiment(*r.description, spec);
+  m->recording = std::move(run.recording);
+  m->waypoints = {run.start, run.target, run.start};
+  m->ptp_end = std::move(run.step_end);
   for (int axis : spec.joints) m->joints.push_back(models::axis_name(axis));
   derive_axes(o, m.get());
   return m;
@@ -118,7 +103,14 @@ std::shared_ptr<Motion> run_program(const Robot& r, const std::string& path, std
   sim::ProgramRun run = sim::run_program(*r.description, program, r.truth, seed, encoder_noise);
   auto m = std::make_shared<Motion>();
   m->recording = std::move(run.recording);
-  m->step_end = std::move(run.step_end);
+  m->step_end = run.step_end;
+  m->ptp_end = std::move(run.step_end);
+  m->waypoints.push_back(models::JointVector{});
+  for (int i = 0; i < models::kAxes; ++i) m->waypoints.back()[i] = models::from_kuka(i, program.start_kuka[i]);
+  for (const sim::ProgramStep& step : program.steps) {
+    m->waypoints.push_back(models::JointVector{});
+    for (int i = 0; i < models::kAxes; ++i) m->waypoints.back()[i] = models::from_kuka(i, step.target_kuka[i]);
+  }
   for (int axis : program.moving_axes()) m->joints.push_back(models::axis_name(axis));
   derive_axes(o, m.get());
   return m;

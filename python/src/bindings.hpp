@@ -9,5 +9,7 @@ namespace py = pybind11;
 // Robot (the tool it carries and the cell it plays), PTP and program runs on the
 // emulated controller, and the Motion they return.
 void bind_sim(py::module_& m);
+// Limiters (the truth's or learned) at a state or along a Motion; train, evaluate, record_grid.
+void bind_limiter(py::module_& m);
 
 }  // namespace twin::python
