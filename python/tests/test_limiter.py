@@ -140,10 +140,15 @@ def test_the_same_seed_trains_the_same_models_and_the_options_act(grid, trained,
     other = tmp_path / "other"
     kt.train(data=str(grid), model=str(other), **dict(QUICK, seed=4))
     assert (other / "xgb" / "A5.json").read_bytes() != (model / "xgb" / "A5.json").read_bytes()
-    # Evaluating with other training options than the models had refuses them as stale.
-    with pytest.raises(ValueError) as e:
-        kt.evaluate(data=str(grid), model=str(model), joints="A5", models="xgb", rounds=5)
-    assert "stale" in str(e.value) and "A5" in str(e.value) and "\n" not in str(e.value)
+    # Evaluating with other training options than the models had refuses them as
+    # stale: each option reaches the library.
+    for other in (dict(rounds=5), dict(depth=5), dict(eta=0.2), dict(seed=4), dict(no_payload_transform=True),
+                  dict(envelope_alpha=0.1), dict(envelope_gamma=2.0)):
+        options = dict(QUICK, **other)
+        del options["threads"]
+        with pytest.raises(ValueError) as e:
+            kt.evaluate(data=str(grid), model=str(model), **options)
+        assert "stale" in str(e.value) and "A5" in str(e.value) and "\n" not in str(e.value), other
     cv = kt.train(data=str(grid), model=str(tmp_path / "cv"), cv=2, cv_by_payload=True, **QUICK)
     assert cv["axes"]["A5"]["xgb"]["cv_folds_by"] == "payload" and cv["axes"]["A5"]["xgb"]["cv_mae_pct"]["v"] >= 0
 
@@ -184,6 +189,9 @@ def test_a_learned_limiter_refuses_what_its_models_do_not_cover(trained):
     q = transp_pose()
     with pytest.raises(RuntimeError, match=r"^begin_motion: invalid input$"):
         learned.begin_motion(q, [math.nan] + list(q[1:]))
+    with pytest.raises(ValueError) as e:
+        kt.Limiter(robot, model=str(model), robot_urdf="no_such_robot.urdf")
+    assert str(e.value).startswith("model learned:" + str(model)) and "no_such_robot.urdf" in str(e.value)
 
 
 @pytest.mark.parametrize(
@@ -195,6 +203,7 @@ def test_a_learned_limiter_refuses_what_its_models_do_not_cover(trained):
         (lambda: kt.Limiter(kt.Robot()).limits(transp_pose(), v=[math.inf] * 7), RuntimeError, "limits: invalid input"),
         (lambda: kt.Limiter(kt.Robot(), model="no_such_models"), ValueError, "model learned:no_such_models"),
         (lambda: kt.Limiter(kt.Robot(), robot_urdf="x.urdf"), ValueError, "robot_urdf"),
+        (lambda: kt.Limiter(kt.Robot(), model="."), ValueError, "model learned:.: .: no envelope files"),
         (lambda: kt.train(data="no_such_grid"), ValueError, "--data: no_such_grid is not a folder"),
         (lambda: kt.evaluate(data="no_such_grid"), ValueError, "--data: no_such_grid is not a folder"),
         (lambda: kt.train(models="linear,nonsense"), ValueError, "--models"),
@@ -217,10 +226,23 @@ def test_bad_training_input_on_a_real_grid_names_the_field(grid, tmp_path):
     for kwargs, message in [
         (dict(joints="A9"), "--joint"),
         (dict(joints="A5", models="linear", calibrate_share=2.0), "calibrate_share"),
+        (dict(joints="A5", models="linear", robot_urdf="no_such_robot.urdf"), "no_such_robot.urdf"),
     ]:
-        with pytest.raises(ValueError) as e:
+        with pytest.raises((ValueError, RuntimeError)) as e:
             kt.train(data=str(grid), model=str(tmp_path / "m"), **kwargs)
         assert message in str(e.value) and "\n" not in str(e.value)
     with pytest.raises(ValueError) as e:
         kt.evaluate(data=str(grid), model=str(tmp_path / "empty"), joints="A5", models="linear")
     assert "missing" in str(e.value) and "empty" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_the_conservative_models_options_act(grid, tmp_path):
+    options = dict(data=str(grid), model=str(tmp_path / "m"), joints="A5", models="xgb_conservative", rounds=4,
+                   depth=4, seed=3)
+    kt.train(threads=1, **options)
+    scored = kt.evaluate(**options)["models"]["xgb_conservative"]["A5"]
+    assert 0 < scored["test_at_99"]["j"]["margin_factor"] and scored["test"]["j"]["conservative_share"] > 0.5
+    for other in (dict(alpha=0.1), dict(gamma=2.0), dict(calibrate_share=0.9), dict(calibrate_folds=3),
+                  dict(scale_quantile=0.5)):
+        with pytest.raises(ValueError, match="stale"):
+            kt.evaluate(**dict(options, **other))
