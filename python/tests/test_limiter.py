@@ -112,9 +112,15 @@ def test_train_writes_every_axis_model_and_the_envelope(trained):
     assert not (model / "rf").exists()
 
 
-def test_evaluate_returns_the_errors_of_the_saved_models(grid, trained):
+def test_evaluate_returns_the_errors_of_the_saved_models(grid, trained, tmp_path):
     model, _ = trained
-    out = kt.evaluate(data=str(grid), model=str(model), **{k: v for k, v in QUICK.items() if k != "threads"})
+    predictions = tmp_path / "predictions"
+    out = kt.evaluate(data=str(grid), model=str(model), predictions=str(predictions),
+                      **{k: v for k, v in QUICK.items() if k != "threads"})
+    # Truth and prediction of every test motion, per model.
+    files = {kind: sorted(p.name for p in (predictions / kind / "A5").glob("*.csv")) for kind in ("linear", "xgb")}
+    assert files["xgb"] and files["xgb"] == files["linear"]
+    assert "sample,progress,v,v_pred" in (predictions / "xgb" / "A5" / files["xgb"][0]).read_text()
     for kind in ("linear", "xgb"):
         test = out["models"][kind]["A5"]["test"]
         for q in ("v", "a", "j"):
