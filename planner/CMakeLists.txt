@@ -5,6 +5,7 @@ find_package(Ceres REQUIRED)
 # nothing else (no MuJoCo, no Ceres), so that a program streaming to a robot links light.
 add_library(twin_planner
   src/following_monitor.cpp
+  src/function_bounds.cpp
   src/planner.cpp
   src/safe_brake.cpp
   src/target_follower.cpp
@@ -35,6 +36,9 @@ target_link_libraries(safe_brake_test PRIVATE twin_planner)
 
 twin_add_test(target_follower_test tests/target_follower_test.cpp)
 target_link_libraries(target_follower_test PRIVATE twin_planner)
+
+twin_add_test(function_bounds_test tests/function_bounds_test.cpp)
+target_link_libraries(function_bounds_test PRIVATE twin_planner)
 
 twin_add_test(following_monitor_test tests/following_monitor_test.cpp)
 target_link_libraries(following_monitor_test PRIVATE twin_planner)
