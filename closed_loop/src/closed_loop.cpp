@@ -272,11 +272,13 @@ PlannedMotion twin_motion(const models::RobotDescription& robot, const ClosedLoo
 }
 
 // The truth's model plays the cell; the planner knows only the user's.
-StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec)
-    : StreamingPlanner(models::load_learner_robot(spec.robot_urdf), spec, twin_motion(robot, spec)) {}
+StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
+                                   planner::BoundsSource* bounds)
+    : StreamingPlanner(models::load_learner_robot(spec.robot_urdf), spec, twin_motion(robot, spec), bounds) {}
 
-ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec) {
-  StreamingPlanner plan(robot, spec);
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
+                                 planner::BoundsSource* bounds) {
+  StreamingPlanner plan(robot, spec, bounds);
   const sim::JointVector start = plan.start(), target = plan.target();
   const std::vector<int>& axes = spec.motion.joints;
   const std::vector<int>& traced = spec.trace_axes.empty() ? axes : spec.trace_axes;

@@ -302,6 +302,7 @@ bool program_step_motion(const sim::MotionProgram& program, size_t step, const J
 struct StreamingPlanner::Parts {
   std::unique_ptr<limiter::Limiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
+  planner::BoundsSource* bounds = nullptr;  // source's, or the caller's
   std::unique_ptr<planner::Planner> plan;
   planner::InputParameter in;
   planner::OutputParameter step;
@@ -309,7 +310,7 @@ struct StreamingPlanner::Parts {
 };
 
 StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
-                                   PlannedMotion motion)
+                                   PlannedMotion motion, planner::BoundsSource* bounds)
     : parts_(std::make_unique<Parts>()), motion_(std::move(motion)) {
   Parts& p = *parts_;
   p.plan = make_planner(spec, &robot);
@@ -320,13 +321,15 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   const JointVector& start_ = motion_.start;
   const JointVector& target_ = motion_.target;
   // What only the twin knows: a client on a real cell plans from its models alone.
-  const bool needs_truth = ours && spec.bounds == BoundsKind::kOracle;
-  const bool needs_profile = !ours && spec.bounds != BoundsKind::kReal;
+  const bool needs_truth = !bounds && ours && spec.bounds == BoundsKind::kOracle;
+  const bool needs_profile = !bounds && !ours && spec.bounds != BoundsKind::kReal;
   if ((needs_truth && !motion_.truth_limiter) || (needs_profile && motion_.ptp_profile.empty()))
     throw std::invalid_argument(std::string("--bounds ") + to_string(spec.bounds) +
                                 ": needs the twin (its truth or its recorded PTP); a real cell has real bounds only");
   const std::vector<int>& axes = spec.motion.joints;
-  if (ours) {
+  if (bounds) {
+    // The caller's source, e.g. a predictor under trial.
+  } else if (ours) {
     if (spec.bounds == BoundsKind::kOracle) {
       p.source = std::make_unique<planner::LimiterBounds>(*motion_.truth_limiter);
     } else {
@@ -374,8 +377,9 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       for (const planner::State& x : motion_.ptp_profile)
         p.in.max_velocity[axis] = std::max(p.in.max_velocity[axis], std::abs(x[axis].v));
     }
+  p.bounds = bounds ? bounds : p.source.get();
   command_ = start_;
-  result_ = p.plan->begin(p.in, *p.source);
+  result_ = p.plan->begin(p.in, *p.bounds);
   // The step must not allocate: room for ten times the PTP, or an hour without one.
   cycle_us_.reserve(motion_.ptp_time > 0 ? static_cast<size_t>(10 * motion_.ptp_time / kRsiCycleS) + 500 : 1u << 20);
 }
@@ -391,7 +395,7 @@ planner::Result StreamingPlanner::step(JointVector* command) {
   Parts& p = *parts_;
   if (result_ == planner::Result::kWorking || (p.follows && result_ == planner::Result::kFinished)) {
     const auto t0 = Clock::now();
-    result_ = p.plan->step(p.in, *p.source, &p.step);
+    result_ = p.plan->step(p.in, *p.bounds, &p.step);
     cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     ++cycles_;
     fallbacks_ += p.step.fell_back;

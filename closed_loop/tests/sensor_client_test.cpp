@@ -8,9 +8,12 @@
 
 #include "twin/closed_loop/sensor_client.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/planner/function_bounds.hpp"
 
 namespace twin::app {
 namespace {
+
+using models::JointVector;
 
 PlannedMotion a1_motion() {
   PlannedMotion m;  // start and target only: what a real cell's user gives
@@ -46,6 +49,29 @@ TEST(SensorClientWithoutTheTwin, OracleAndArtificialBoundsNeedTheTwin) {
 
 TEST(SensorClientWithoutTheTwin, RealBoundsComeFromTheModelsAndNameTheirFolder) {
   EXPECT_NE(refusal(a1_spec(BoundsKind::kReal)).find("no-models-here"), std::string::npos);
+}
+
+// A predictor under trial stands in for --bounds: no model is asked for, and
+// what it throws stops the planner and is kept, not thrown through it.
+TEST(SensorClientWithoutTheTwin, ACallersBoundsSourceReplacesTheModels) {
+  planner::FunctionBounds bounds([](const JointVector&, const JointVector&, limiter::Limits* out) {
+    for (int i = 0; i < models::kAxes; ++i) out->axis[i] = {60, 150, 150, 1500};  // deg/s^n
+  });
+  StreamingPlanner plan(models::load_default_robot(), a1_spec(BoundsKind::kReal), a1_motion(), &bounds);
+  JointVector command{};
+  for (int k = 0; k < 5000 && plan.step(&command) == planner::Result::kWorking; ++k) {
+  }
+  EXPECT_EQ(plan.result(), planner::Result::kFinished);
+  EXPECT_NEAR(command[0], a1_motion().target[0], 1e-9);
+  EXPECT_GT(bounds.calls(), 0);
+
+  planner::FunctionBounds broken([](const JointVector&, const JointVector&, limiter::Limits*) {
+    throw std::runtime_error("predictor failed");
+  });
+  StreamingPlanner failed(models::load_default_robot(), a1_spec(BoundsKind::kReal), a1_motion(), &broken);
+  EXPECT_EQ(failed.step(&command), planner::Result::kBoundsFailed);
+  EXPECT_EQ(command, a1_motion().start);
+  EXPECT_THROW(broken.rethrow_error(), std::runtime_error);
 }
 
 TEST(SensorClientWithoutTheTwin, DriveRefusesToStartWithoutAMotion) {

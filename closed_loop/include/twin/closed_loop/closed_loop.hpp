@@ -192,10 +192,15 @@ class StreamingPlanner {
   // (the learner's: the models' rigid-body model, refused if they were trained
   // with another). Throws std::invalid_argument naming a bad option, or bounds
   // the motion cannot give.
-  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion motion);
+  // `bounds`, if given, is the planner's bounds source instead of spec.bounds's
+  // (a predictor under trial: planner/function_bounds.hpp); it must outlive the
+  // planner, and no model is loaded for it.
+  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec, PlannedMotion motion,
+                   planner::BoundsSource* bounds = nullptr);
   // On the twin whose truth runs on `robot`: StreamingPlanner(the learner's
-  // robot, spec.robot_urdf, spec, twin_motion(robot, spec)).
-  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
+  // robot, spec.robot_urdf, spec, twin_motion(robot, spec), bounds).
+  StreamingPlanner(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
+                   planner::BoundsSource* bounds = nullptr);
   ~StreamingPlanner();
   // The next command; the last one again once the planner has finished or failed.
   // follow steps on after it has finished: its target may move again.
@@ -231,7 +236,11 @@ class StreamingPlanner {
 // model) must be in spec.model_dir (model_store.hpp checks and trains them).
 // `robot` is the truth's (its physics, Limiter and monitor); the planner's is
 // spec.robot_urdf's. Throws std::invalid_argument naming the bad option.
-ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec);
+// `bounds`: the planner's bounds source instead of spec.bounds's, as
+// StreamingPlanner takes it; the truth (the twin's Limiter and monitor) stays the
+// truth's.
+ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
+                                 planner::BoundsSource* bounds = nullptr);
 
 // `twin plan --program`: the program's steps in closed loop one after another,
 // each from the pose the last one reached, with the program's tool; the planner
