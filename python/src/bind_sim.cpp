@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
+#include "robot.hpp"
 #include "twin/limiter/derivation.hpp"
 #include "twin/models/load_data.hpp"
 #include "twin/models/robot.hpp"
@@ -18,17 +19,6 @@
 namespace twin::python {
 
 namespace {
-
-// What a run needs besides its motion: the nominal robot, the tool the user
-// declares and the cell the twin plays (which the learner never sees).
-struct Robot {
-  std::shared_ptr<const models::RobotDescription> description;
-  std::optional<models::LoadData> tool;
-  double payload_kg = 76;
-  double disc_offset_m = 0;
-  bool tool_named = false;  // tool= or payload= given: a program, which names its own, refuses it
-  sim::TruthSpec truth;
-};
 
 // A run as a recording measures it, with the thesis's derivatives of every axis.
 struct Motion {
