@@ -7,8 +7,9 @@ find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(kr210_twin MODULE
   src/module.cpp
   src/arrays.cpp
-  src/bind_sim.cpp)
-target_link_libraries(kr210_twin PRIVATE twin_sim twin_limiter twin_models)
+  src/bind_sim.cpp
+  src/bind_closed_loop.cpp)
+target_link_libraries(kr210_twin PRIVATE twin_sim twin_limiter twin_models twin_campaigns)
 set_target_properties(kr210_twin PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 
 if(KR210_TWIN_BUILD_TESTS)

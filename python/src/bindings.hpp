@@ -9,5 +9,7 @@ namespace py = pybind11;
 // Robot (the tool it carries and the cell it plays), PTP and program runs on the
 // emulated controller, and the Motion they return.
 void bind_sim(py::module_& m);
+// plan() (a closed-loop run, its summary and trace) and Planner (stepped from Python, its bounds a callable).
+void bind_closed_loop(py::module_& m);
 
 }  // namespace twin::python

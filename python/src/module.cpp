@@ -8,4 +8,5 @@
 PYBIND11_MODULE(kr210_twin, m) {
   m.doc() = "The KR 210 R2700 extra digital twin: emulated KR C4, Limiters, learning and planners";
   twin::python::bind_sim(m);
+  twin::python::bind_closed_loop(m);
 }
