@@ -85,13 +85,19 @@ def test_the_same_seed_gives_the_same_run(robot, oracle):
     assert reasons[0] == reasons[1] and reasons[0] != reasons[2]
 
 
-def test_options_act(robot, oracle):
+def test_options_act(robot, oracle, tmp_path):
     slow = kt.plan(robot, bounds="oracle", seed=3, margin=0.5, **A6)
     assert slow.summary["reached"] and slow.summary["time_to_target"] > 1.3 * oracle.summary["time_to_target"]
     short = kt.plan(robot, bounds="oracle", seed=3, joints="A6", start=[0], target=[30])
     assert short.summary["final_position"]["A6"] == pytest.approx(30, abs=1e-3)
     late = kt.plan(robot, bounds="oracle", seed=3, latency=2, **A6)
     assert late.positions.shape[0] < oracle.positions.shape[0]  # settles 5 cycles sooner
+    smooth = [kt.plan(robot, planner="ceres-horizon", bounds="oracle", jerk_weight=w, **A6).summary["jerk_rms"]
+              for w in (None, 10.0)]
+    assert smooth[1] < 0.9 * smooth[0]
+    recording = tmp_path / "run.csv"
+    kt.plan(robot, bounds="oracle", recording=str(recording), **A6)
+    assert recording.read_text().startswith("# twin-recording") and "# joints: A6" in recording.read_text()
 
 
 def test_the_loop_releases_the_gil(robot):
@@ -143,6 +149,9 @@ def test_python_bounds_above_the_truth_make_the_monitor_stop(robot, oracle):
     s = run.summary
     assert not s["reached"] and s["stops"] == 1 and "the limit" in s["stop_reasons"][0]
     assert run.trace["stop"].sum() == 1 and run.trace["braking"].any()
+    # Without the monitor nothing stops it: the trace shows it past the true limits.
+    unwatched = kt.plan(robot, bounds=lambda q, v: above, seed=3, monitor=False, **A6).summary
+    assert unwatched["stops"] == 0 and unwatched["max_limit_ratio"] > 1.2
 
 
 def test_an_exception_in_the_callable_propagates(robot):
