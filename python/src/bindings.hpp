@@ -11,5 +11,7 @@ namespace py = pybind11;
 void bind_sim(py::module_& m);
 // Limiters (the truth's or learned) at a state or along a Motion; train, evaluate, record_grid.
 void bind_limiter(py::module_& m);
+// plan() (a closed-loop run, its summary and trace) and Planner (stepped from Python, its bounds a callable).
+void bind_closed_loop(py::module_& m);
 
 }  // namespace twin::python
