@@ -1,12 +1,14 @@
 """What the Python path costs: a 7-axis PTP from Python against the same from the
-command line, and one limits query per call.
+command line, and a limits query per call.
 
     python3 python/benchmarks/bench_module.py [--repeat 20] [--twin build/apps/twin/twin] [--json]
 
 Wall times from this process: Robot.ptp (the run, its recording and the derivation
 of all seven axes) and `twin record` of the same motion as a child process (start-up,
-the same run, the CSV written). p50 / p99 / max over --repeat runs; the machine
-should be quiet.
+the same run, the CSV written). A limits query: Limiter.limits at one state of that
+motion, timed per call over --queries calls in batches of 100, against Limiter.along,
+the same per sample along the whole motion. p50 / p99 / max over --repeat runs; the
+machine should be quiet.
 """
 import argparse
 import json
@@ -42,11 +44,12 @@ def timed(call, repeat):
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=20)
+    parser.add_argument("--queries", type=int, default=20000, help="limits calls timed")
     parser.add_argument("--twin", default=os.path.join("build", "apps", "twin", "twin"), help="the built program")
     parser.add_argument("--json", action="store_true", help="one JSON line")
     args = parser.parse_args(argv)
-    if args.repeat < 1:
-        raise SystemExit("bench_module: --repeat: expected >= 1")
+    if args.repeat < 1 or args.queries < 100:
+        raise SystemExit("bench_module: expected --repeat >= 1 and --queries >= 100")
     if not os.access(args.twin, os.X_OK):
         raise SystemExit(f"bench_module: --twin: {args.twin} is not an executable (build it with ./twin)")
 
@@ -54,6 +57,19 @@ def main(argv):
     ptp = lambda: robot.ptp(JOINTS, start_pose=START, target=TARGET, seed=1)
     motion = ptp()  # warm: the first run loads the robot model
     results = {"motion_s": float(motion.time[-1]), "python_ptp_s": timed(ptp, args.repeat)}
+
+    limiter = kt.Limiter(robot)
+    middle = len(motion) // 2
+    q, v, a = (list(map(float, x[middle])) for x in (motion.position, motion.v, motion.a))
+    per_call = []
+    for _ in range(args.queries // 100):
+        t0 = time.perf_counter()
+        for _ in range(100):
+            limiter.limits(q, v, a)
+        per_call.append((time.perf_counter() - t0) / 100)
+    results["limits_call_s"] = percentiles(per_call)
+    results["along_per_sample_s"] = percentiles(
+        [t / len(motion) for t in (timed(lambda: limiter.along(motion), 1)["max"] for _ in range(args.repeat))])
 
     with tempfile.TemporaryDirectory() as folder:
         runs = iter(range(args.repeat))
@@ -66,9 +82,13 @@ def main(argv):
         print(json.dumps(results))
         return
     print(f"7-axis PTP, 176 kg, {results['motion_s']:.2f} s of motion, {args.repeat} runs each")
-    for key, label in (("python_ptp_s", "Robot.ptp from Python"), ("command_line_record_s", "twin record, a child process")):
+    for key, label, unit, scale in (("python_ptp_s", "Robot.ptp from Python", "ms", 1e3),
+                                    ("command_line_record_s", "twin record, a child process", "ms", 1e3),
+                                    ("limits_call_s", "Limiter.limits, per call", "us", 1e6),
+                                    ("along_per_sample_s", "Limiter.along, per sample", "us", 1e6)):
         p = results[key]
-        print(f"  {label:32s} p50 {p['p50'] * 1e3:8.1f} ms  p99 {p['p99'] * 1e3:8.1f} ms  max {p['max'] * 1e3:8.1f} ms")
+        print(f"  {label:32s} p50 {p['p50'] * scale:8.1f} {unit}  p99 {p['p99'] * scale:8.1f} {unit}  "
+              f"max {p['max'] * scale:8.1f} {unit}")
 
 
 if __name__ == "__main__":
