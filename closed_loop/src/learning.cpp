@@ -55,6 +55,10 @@ json derive_profile(const DeriveOptions& o) {
     std::snprintf(buf, sizeof buf, "%.3f", r.time_s[k]);
     text += buf;
     for (size_t i = 0; i < axes.size(); ++i) {
+      const std::string row = "sample " + std::to_string(k + 1) + ": " + models::axis_name(axes[i]);
+      limiter::check_finite_output(o.out, row + "_v", d[i].v[k]);
+      limiter::check_finite_output(o.out, row + "_a", d[i].a[k]);
+      limiter::check_finite_output(o.out, row + "_j", d[i].j[k]);
       std::snprintf(buf, sizeof buf, ",%.6f,%.6f,%.5f,%.4f", r.position_kuka[k][axes[i]], d[i].v[k], d[i].a[k],
                     d[i].j[k]);
       text += buf;

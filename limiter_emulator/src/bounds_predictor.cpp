@@ -1,5 +1,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 
+#include "finite_json.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -224,6 +226,7 @@ void save_predictor(const std::string& path, const BoundsPredictor& predictor) {
                     {"dataset_hash", i.dataset_hash},
                     {"training", i.training},
                     {"model", json::parse(predictor.parameters_json())}};
+  check_finite_json(path, doc);
   write_file_atomically(path, doc.dump() + "\n");
 }
 

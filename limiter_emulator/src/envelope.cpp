@@ -1,5 +1,8 @@
 #include "twin/limiter/envelope.hpp"
 
+#include "finite_json.hpp"
+#include "twin/core/checked_input.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -12,6 +15,9 @@
 
 namespace twin::limiter {
 namespace {
+
+// As the file's "targets" name them, for messages.
+constexpr const char* kPeakNames[kEnvelopeTargets] = {"v", "1/a_accel", "1/a_brake", "1/j"};
 
 using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
@@ -676,6 +682,7 @@ void EnvelopeModel::save(const std::string& path) const {
                     {"speed_loss", speed_loss_},
                     {"inertia_offset", inertia_offset_},
                     {"y", y}};
+  check_finite_json(path, doc);
   write_file_atomically(path, doc.dump() + "\n");
 }
 
@@ -737,6 +744,16 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     }
     if (m.x_.size() != m.y_.size() || m.x_.size() != m.drive_.size() || m.x_.empty())
       throw std::runtime_error(path + ": x, drive and y: expected one row per motion");
+    for (size_t r = 0; r < m.y_.size(); ++r)
+      for (int t = 0; t < kEnvelopeTargets; ++t) {
+        if (std::isnan(m.y_[r][t])) continue;
+        const double peak = m.to_peak(t, m.y_[r][t], m.drive_[r]);
+        if (!(std::isfinite(m.y_[r][t]) && peak > 0 && std::isfinite(peak)))
+          throw std::runtime_error(path + ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": " +
+                                   core::format_value(m.y_[r][t]) + " gives the peak " + core::format_value(peak) +
+                                   ", expected a finite peak > 0");
+      }
+    m.file_ = path;
     if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
     for (double s : m.scale_)
       if (!(s > 0)) throw std::runtime_error(path + ": scale: expected positive feature scales");
@@ -745,6 +762,30 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
   } catch (const json::exception& e) {
     throw std::runtime_error(path + ": malformed envelope file: " + e.what());
   }
+}
+
+void EnvelopeModel::check_plausible(const models::AxisData& axis, double accel_cap, double jerk_cap) const {
+  const double per_si = models::kuka_per_si(axis_);
+  const struct { double bound; const char* what; } limit[kEnvelopeTargets] = {
+      {kPlausibleOverRated * axis.rated_velocity * per_si, "rated velocity"},
+      {kPlausibleOverCap * accel_cap * per_si, "acceleration cap"},
+      {kPlausibleOverCap * accel_cap * per_si, "acceleration cap"},
+      {kPlausibleOverCap * jerk_cap * per_si, "jerk cap"}};
+  const std::string unit = models::is_linear(axis_) ? "mm" : "deg";
+  const char* per[kEnvelopeTargets] = {"/s", "/s^2", "/s^2", "/s^3"};
+  for (size_t r = 0; r < y_.size(); ++r)
+    for (int t = 0; t < kEnvelopeTargets; ++t) {
+      if (std::isnan(y_[r][t])) continue;
+      const double peak = to_peak(t, y_[r][t], drive_[r]);
+      if (peak > limit[t].bound)
+        throw std::runtime_error((file_.empty() ? std::string("envelope of ") + models::axis_name(axis_) : file_) +
+                                 ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": the peak " +
+                                 core::format_value(peak) + " " + unit + per[t] + " is over " +
+                                 core::format_value(limit[t].bound) + ", " +
+                                 core::format_value(t == kPeakVelocity ? kPlausibleOverRated : kPlausibleOverCap) +
+                                 "x " + models::axis_name(axis_) + "'s " + limit[t].what +
+                                 ": not a peak this robot reaches");
+    }
 }
 
 std::string envelope_path(const std::string& model_dir, int axis) {

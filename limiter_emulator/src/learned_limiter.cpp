@@ -33,6 +33,8 @@ LearnedLimiter::LearnedLimiter(const models::RobotDescription& robot, const mode
       throw std::invalid_argument(std::string("the envelope of ") + models::axis_name(axis) +
                                   " was trained with robot model " + envelopes_[axis]->robot().describe() +
                                   ", not with " + id.describe() + "; train it with the one planned with (--robot)");
+    if (envelopes_[axis])
+      envelopes_[axis]->check_plausible(robot.axes[axis], robot.drives.accel_cap[axis], robot.drives.jerk_cap[axis]);
   }
 }
 

@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "twin/core/checked_input.hpp"
+
 namespace twin::limiter {
 namespace {
 
@@ -33,14 +35,58 @@ std::string join(const double* values, int n, const char* fmt) {
   throw std::runtime_error(path + ":" + std::to_string(line) + ": " + what);
 }
 
+// The ranges a recording's values must lie in: physical bounds of the KR 210 R2700
+// extra on its 4 m track (no rotary axis turns beyond +-350 deg, E1 runs -4000..0
+// mm) with a margin for a cell's own calibration, and of what its tools can be.
+// Beyond them a value is a corrupt line, not a motion: derived, it would be NaN.
+constexpr double kMaxRotaryDeg = 400;
+constexpr double kE1LowMm = -4100, kE1HighMm = 100;
+constexpr double kMaxTimeS = 1e6;
+constexpr double kMaxTorque = 1e5;  // N m or N: 8x the largest rated effort (E1's 12,000 N)
+
+void check_range(const std::string& path, int line, const std::string& field, double v, double lo, double hi,
+                 const char* unit) {
+  if (const std::string why = core::out_of_range(v, lo, hi, unit); !why.empty()) fail(path, line, field + ": " + why);
+}
+
+void check_position(const std::string& path, int line, const std::string& field, int axis, double kuka) {
+  if (models::is_linear(axis)) check_range(path, line, field, kuka, kE1LowMm, kE1HighMm, "mm");
+  else check_range(path, line, field, kuka, -kMaxRotaryDeg, kMaxRotaryDeg, "deg");
+}
+
 void parse_numbers(const std::string& path, int line, const std::string& key, const std::string& text,
                    double* out, int n) {
   std::istringstream in(text);
   for (int i = 0; i < n; ++i)
-    if (!(in >> out[i])) fail(path, line, key + ": expected " + std::to_string(n) + " numbers");
+    if (!(in >> out[i])) fail(path, line, key + ": expected " + std::to_string(n) + " numbers, got \"" + text + "\"");
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(out[i])) fail(path, line, key + ": " + core::format_value(out[i]) + " is not a finite number");
+}
+
+void check_meta(const std::string& path, int line, const RecordingMeta& m) {
+  check_range(path, line, "payload_kg", m.payload_kg, 0, 210, "kg");
+  check_range(path, line, "disc_offset_m", m.disc_offset_m, -1, 1, "m");
+  check_range(path, line, "tool_mass_kg", m.tool_mass_kg, 0, 1000, "kg");
+  for (int i = 0; i < 3; ++i) {
+    check_range(path, line, "tool_com_m", m.tool_com_m[i], -10, 10, "m");
+    check_range(path, line, "tool_inertia_kgm2", m.tool_inertia[i], 0, 1e4, "kg m^2");
+  }
+  check_range(path, line, "speed_percent", m.speed_percent, 1e-3, 100, "%");
+  check_range(path, line, "dt_s", m.dt_s, 1e-4, 1, "s");
+  for (double t : m.program_step_end_s) check_range(path, line, "program_step_end_s", t, 0, kMaxTimeS, "s");
+  for (int i = 0; i < models::kAxes; ++i) {
+    check_position(path, line, std::string("start ") + models::axis_name(i), i, m.start_kuka[i]);
+    check_position(path, line, std::string("target ") + models::axis_name(i), i, m.target_kuka[i]);
+  }
 }
 
 }  // namespace
+
+void check_finite_output(const std::string& path, const std::string& field, double value) {
+  if (!std::isfinite(value))
+    throw std::runtime_error(path + ": " + field + ": " + core::format_value(value) +
+                             " is not a finite number; nothing written");
+}
 
 void write_file_atomically(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp" + std::to_string(::getpid());
@@ -95,6 +141,14 @@ void write_recording(const std::string& path, const Recording& r) {
   if (torques && r.torque_nm.size() != r.time_s.size())
     throw std::runtime_error(path + ": " + std::to_string(r.torque_nm.size()) + " torque rows for " +
                              std::to_string(r.time_s.size()) + " samples");
+  for (size_t k = 0; k < r.time_s.size(); ++k) {
+    const std::string row = "sample " + std::to_string(k + 1) + ": ";
+    check_finite_output(path, row + "time_s", r.time_s[k]);
+    for (int i = 0; i < models::kAxes; ++i) {
+      check_finite_output(path, row + models::axis_name(i), r.position_kuka[k][i]);
+      if (torques) check_finite_output(path, row + "tau_" + models::axis_name(i), r.torque_nm[k][i]);
+    }
+  }
   text += kColumns;
   if (torques) text += kTorqueColumns;
   text += '\n';
@@ -126,7 +180,7 @@ Recording read(const std::string& path, bool header_only) {
   bool header_done = false, torques = false;
   // Metadata a dataset cannot do without; the rest has defaults.
   std::vector<std::string> missing = {"joints", "payload_kg", "start", "target", "dt_s"};
-  while (std::getline(in, line)) {
+  while (core::read_line(in, line, path, n + 1)) {
     ++n;
     if (n == 1) {
       if (line != kMagic) fail(path, n, std::string("expected \"") + kMagic + "\"");
@@ -185,6 +239,7 @@ Recording read(const std::string& path, bool header_only) {
         fail(path, n, std::string("expected the column line \"") + kColumns + "\" (or with" + kTorqueColumns + ")");
       if (!missing.empty()) fail(path, n, "missing metadata \"# " + missing.front() + ": ...\" before the column line");
       if (!(m.dt_s > 0)) fail(path, n, "dt_s: expected a positive sample time");
+      check_meta(path, n, m);
       if (!m.program_step_end_s.empty() && m.program_step_end_s.size() != static_cast<size_t>(m.program_steps))
         fail(path, n, "program_step_end_s: " + std::to_string(m.program_step_end_s.size()) + " times for " +
                           std::to_string(m.program_steps) + " program_steps");
@@ -202,11 +257,10 @@ Recording read(const std::string& path, bool header_only) {
         (torques && std::sscanf(line.c_str() + used, ",%lf,%lf,%lf,%lf,%lf,%lf,%lf", &tau[0], &tau[1], &tau[2],
                                 &tau[3], &tau[4], &tau[5], &tau[6]) != 7))
       fail(path, n, torques ? "expected 15 comma-separated numbers" : "expected 8 comma-separated numbers");
+    check_range(path, n, "time_s", t, 0, kMaxTimeS, "s");
+    for (int i = 0; i < models::kAxes; ++i) check_position(path, n, models::axis_name(i), i, q[i]);
     for (int i = 0; i < models::kAxes; ++i)
-      if (!std::isfinite(tau[i])) fail(path, n, std::string("tau_") + models::axis_name(i) + " is not a finite number");
-    if (!std::isfinite(t)) fail(path, n, "time is not a finite number");
-    for (int i = 0; i < models::kAxes; ++i)
-      if (!std::isfinite(q[i])) fail(path, n, std::string(models::axis_name(i)) + " is not a finite number");
+      check_range(path, n, std::string("tau_") + models::axis_name(i), tau[i], -kMaxTorque, kMaxTorque, "N m or N");
     if (!r.time_s.empty()) {
       const double step = t - r.time_s.back();
       // Times are written to the ms: a step off by more than that is a lost sample.

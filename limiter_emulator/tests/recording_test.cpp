@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <fstream>
 #include <unistd.h>
 
@@ -65,6 +67,86 @@ TEST(Recording, MalformedFilesNameFileAndLine) {
   std::ofstream(path) << "not a recording\n";
   EXPECT_THROW(read_recording(path), std::runtime_error);
   EXPECT_THROW(read_recording(path + ".missing"), std::runtime_error);
+}
+
+std::string text_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The message read_recording throws for `text`, "" if it reads it.
+std::string refusal(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+  try {
+    read_recording(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Recording, OutOfRangeValuesNameFileLineFieldAndValue) {
+  const std::string path = temp_file("range.csv");
+  write_recording(path, sample());
+  const std::string good = text_of(path);
+  const auto line = [&](const std::string& at) {
+    return std::to_string(std::count(good.begin(), good.begin() + good.find(at), '\n') + 1);
+  };
+  std::string huge = good;
+  huge.replace(huge.find("0.008,0.000000"), 14, "0.008,1e308");
+  EXPECT_EQ(refusal(path, huge), path + ":" + line("0.008,") + ": A1: 1e+308 is outside [-400, 400] deg");
+  std::string track = good;
+  track.replace(track.find("-4000.000000\n0.008"), 12, "-9000");
+  EXPECT_NE(refusal(path, track).find(":" + line("0.004,") + ": E1: -9000 is outside"), std::string::npos);
+  std::string payload = good;
+  payload.replace(payload.find("payload_kg: 76"), 14, "payload_kg: inf");
+  EXPECT_NE(refusal(path, payload).find(": payload_kg: expected 1 numbers, got \"inf\""), std::string::npos);
+  std::string dt = good;
+  dt.replace(dt.find("dt_s: 0.004"), 11, "dt_s: 1e300");
+  EXPECT_NE(refusal(path, dt).find(": dt_s: 1e+300 is outside"), std::string::npos);
+}
+
+TEST(Recording, CrlfIsReadAsLf) {
+  const std::string path = temp_file("crlf.csv");
+  write_recording(path, sample());
+  std::string crlf;
+  for (char c : text_of(path)) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  EXPECT_EQ(refusal(path, crlf), "");
+  EXPECT_DOUBLE_EQ(read_recording(path).position_kuka[4][1], -131.0);
+}
+
+TEST(Recording, ALineOver64KiBIsRefusedWithoutReadingTheRest) {
+  const std::string path = temp_file("long.csv");
+  // 64 MiB without a newline: read whole, it would take seconds and its size in memory.
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "# twin-recording 1\n";
+    const std::string block(1 << 20, '0');
+    for (int i = 0; i < 64; ++i) out << block;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    read_recording(path);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":2: line longer than 64 KiB: not a text file of ours");
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
+  fs::remove(path);
+}
+
+TEST(Recording, NonFiniteValuesAreNeverWritten) {
+  const std::string path = temp_file("nan_out.csv");
+  fs::remove(path);
+  Recording r = sample();
+  r.position_kuka[3][1] = std::nan("");
+  try {
+    write_recording(path, r);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": sample 4: A2: nan is not a finite number; nothing written");
+  }
+  EXPECT_FALSE(fs::exists(path));
 }
 
 }  // namespace

@@ -160,8 +160,19 @@ class EnvelopeModel {
   static EnvelopeModel train(const Dataset& dataset, const EnvelopeOptions& options = {});
   // Throws std::runtime_error naming the file for a malformed file or a model of
   // another axis or feature list.
+  // Every peak must be finite and > 0 (or null: not learned).
   static EnvelopeModel load(const std::string& path, int expected_axis = -1);
   void save(const std::string& path) const;
+  // Throws std::runtime_error("<file>: y[<motion>] <peak>: <value> ...") for a
+  // recorded peak no drive of this robot reaches: a velocity over kPlausibleOverRated
+  // times the axis's rated one, an acceleration or jerk over kPlausibleOverCap times
+  // the drive's cap (KUKA units). What a learned file holds was measured under those,
+  // so a peak beyond them is an edited or corrupt file, and a planner trusting it
+  // would drive past the true limit until the monitor stops it.
+  static constexpr double kPlausibleOverRated = 1.1;
+  static constexpr double kPlausibleOverCap = 2.0;
+  void check_plausible(const models::AxisData& axis, double accel_cap, double jerk_cap) const;
+  const std::string& file() const { return file_; }  // as loaded; "" when trained
 
   // The limits that hold over the whole motion, or with `progress` (0 = start,
   // 1 = target) those at that point of it (gravity as it is there).
@@ -245,6 +256,7 @@ class EnvelopeModel {
   double speed_loss_ = 0;
   double rest_loss_ = 0;  // the smallest a plateau shows: for training only
   double inertia_offset_ = 0;
+  std::string file_;
   // The training motions' plateaus (not stored: only what they gave, speed_loss_).
   std::vector<std::array<std::vector<RideSample>, 2>> rides_;
   // Per peak, the share of a helping (negative) resisting torque the fit counts.

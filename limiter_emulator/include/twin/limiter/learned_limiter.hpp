@@ -37,7 +37,8 @@ EnvelopeSet load_envelope_set(const std::string& dir);
 class LearnedLimiter final : public Limiter {
  public:
   // `robot` is the one the envelopes were trained with (EnvelopeModel::robot());
-  // another is refused (std::invalid_argument naming both).
+  // another is refused (std::invalid_argument naming both), and so is an envelope
+  // with a peak this robot cannot reach (std::runtime_error, EnvelopeModel::check_plausible).
   LearnedLimiter(const models::RobotDescription& robot, const models::Payload& payload, EnvelopeSet envelopes);
 
   // kOutsideModel when a moving axis has no envelope or its envelope is not

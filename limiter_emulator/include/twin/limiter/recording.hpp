@@ -61,10 +61,19 @@ struct Recording {
 void write_recording(const std::string& path, const Recording& recording);
 // Throws std::runtime_error("<file>:<line>: <what>") on malformed input: a missing
 // header line (joints, payload_kg, start, target, dt_s), a value that is not a
-// finite number, or a time step other than dt_s (a gap or the wrong sample time).
+// finite number or outside the physical ranges recording.cpp documents (positions,
+// times, torques, tool and speed metadata), or a time step other than dt_s (a gap
+// or the wrong sample time). CRLF line ends are read as LF; a line of over 64 KiB
+// is refused without reading the rest of the file.
 Recording read_recording(const std::string& path);
 // The header alone (checked as read_recording checks it): what a cache compares.
 RecordingMeta read_recording_meta(const std::string& path);
+
+// The guard of every writer of a number to a file: throws std::runtime_error
+// ("<path>: <field>: nan is not a finite number; nothing written") for NaN or inf,
+// which would be read back as a value (a recording's "-nan") or as null (JSON).
+// Writers call it on every value before the one atomic write, so nothing is half written.
+void check_finite_output(const std::string& path, const std::string& field, double value);
 
 // Writes `text` to `path` atomically (temporary file in the same folder, then
 // rename). Throws std::runtime_error naming the file.
