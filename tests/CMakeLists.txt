@@ -32,6 +32,9 @@ add_test(NAME own_cell_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/own_cell_te
 # --robot URDF: the learner's model is the user's (the shipped URDF and meshes to derive one from).
 add_test(NAME robot_model_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_model_test.sh $<TARGET_FILE:twin>
   ${PROJECT_SOURCE_DIR}/models)
+# Corrupt recordings, URDFs and envelopes: refused in one line, nothing written.
+add_test(NAME bad_files_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_files_test.sh $<TARGET_FILE:twin>
+  ${PROJECT_SOURCE_DIR}/models)
 set_tests_properties(cli_test cells_test mismatched_truth_test target_stream_test own_cell_test robot_model_test PROPERTIES
   FIXTURES_REQUIRED models)
 # twin tune, sharded through the shipped GNU parallel recipe and merged.

@@ -1,4 +1,5 @@
 // URDF loading and validation, the shipped models folder, text hashing.
+#include <algorithm>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
@@ -88,11 +89,34 @@ constexpr double kMaxLinkMass = 1e4;      // kg
 constexpr double kMaxLinkInertia = 1e4;   // kg m^2
 constexpr double kMaxComOffset = 10;      // m from the link frame
 
+// The attribute `attribute` of the first <element> inside <link name="link"> as
+// written in the file, "" if not found. urdfdom reads nan or inf as 0, so a
+// message quoting its value would name the wrong one; the file's own text is shown.
+std::string written_value(const std::string& urdf, const std::string& link, const std::string& element,
+                          const std::string& attribute) {
+  const std::size_t start = urdf.find("<link name=\"" + link + "\"");
+  if (start == std::string::npos) return "";
+  const std::size_t end = std::min(urdf.find("</link>", start), urdf.size());
+  const std::size_t tag = urdf.find("<" + element + " ", start);  // not <inertial> for <inertia>
+  if (tag == std::string::npos || tag > end) return "";
+  const std::size_t close = urdf.find('>', tag);
+  const std::size_t at = urdf.find(" " + attribute + "=\"", tag);
+  if (at == std::string::npos || at > close) return "";
+  const std::size_t from = at + attribute.size() + 3;
+  const std::size_t to = urdf.find('"', from);
+  return to == std::string::npos || to > close ? "" : urdf.substr(from, to - from);
+}
+
 template <typename Fail>
-void check_inertial(const urdf::Inertial& in, const std::string& link, const Fail& fail) {
+void check_inertial(const urdf::Inertial& in, const std::string& name, const std::string& urdf, const Fail& fail) {
+  const std::string link = "link " + name;
+  auto got = [&](const char* element, const char* attribute, double parsed) {
+    const std::string written = written_value(urdf, name, element, attribute);
+    return written.empty() ? fmt(parsed) : written;
+  };
   if (!(in.mass > 0 && in.mass <= kMaxLinkMass))
-    throw fail(link + ": inertial mass must be in (0, " + fmt(kMaxLinkMass) + "] kg, got " + fmt(in.mass) +
-               (in.mass == 0 ? " (urdfdom reads a value that is not a number, such as nan, as 0)" : ""));
+    throw fail(link + ": inertial mass must be in (0, " + fmt(kMaxLinkMass) + "] kg, got " +
+               got("mass", "value", in.mass));
   const urdf::Vector3& c = in.origin.position;
   if (!(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z) <= kMaxComOffset))
     throw fail(link + ": inertial origin xyz must be within " + fmt(kMaxComOffset) + " m of the link frame, got " +
@@ -101,12 +125,12 @@ void check_inertial(const urdf::Inertial& in, const std::string& link, const Fai
   for (const auto& d : diagonal)
     if (!(d.value > 0 && d.value <= kMaxLinkInertia))
       throw fail(link + ": inertia " + d.name + " must be in (0, " + fmt(kMaxLinkInertia) + "] kg m^2, got " +
-                 fmt(d.value));
+                 got("inertia", d.name, d.value));
   const struct { const char* name; double value; } off[] = {{"ixy", in.ixy}, {"ixz", in.ixz}, {"iyz", in.iyz}};
   for (const auto& d : off)
     if (!(std::abs(d.value) <= kMaxLinkInertia))
       throw fail(link + ": inertia " + d.name + " must be within +-" + fmt(kMaxLinkInertia) + " kg m^2, got " +
-                 fmt(d.value));
+                 got("inertia", d.name, d.value));
   // A rigid body's principal moments obey the triangle inequality; MuJoCo's
   // compiler would refuse it later, far from the file.
   Eigen::Matrix3d inertia;
@@ -216,7 +240,7 @@ RobotDescription load_robot(const std::string& urdf_path) {
   robot.assets_dir = (dir / "assets").lexically_normal().string();
   for (const auto& l : links) {
     if (l->inertial) {
-      check_inertial(*l->inertial, "link " + l->name, fail);
+      check_inertial(*l->inertial, l->name, robot.urdf_text, fail);
     } else if (l->parent_joint && l->parent_joint->type != urdf::Joint::FIXED) {
       throw fail("link " + l->name + " moves but has no <inertial>");
     }

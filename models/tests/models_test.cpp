@@ -300,8 +300,12 @@ TEST(Urdf, LoadRobotRejectsBadFiles) {
                   "mesh assets/nothing.stl not found");
   // Values a parser takes but no arm has: a unit slip, an overflow, a NaN.
   expect_rejected("huge_mass", replace_once(good, "<mass value=\"232\"/>", "<mass value=\"1e308\"/>"),
-                  "link link_2: inertial mass must be in (0, 10000] kg, got 1e+308");
-  expect_rejected("nan_mass", replace_once(good, "<mass value=\"232\"/>", "<mass value=\"nan\"/>"), "mass");
+                  "link link_2: inertial mass must be in (0, 10000] kg, got 1e308");
+  // urdfdom reads nan as 0: the message quotes the file, not the parser.
+  expect_rejected("nan_mass", replace_once(good, "<mass value=\"232\"/>", "<mass value=\"nan\"/>"),
+                  "link link_2: inertial mass must be in (0, 10000] kg, got nan");
+  expect_rejected("inf_inertia", replace_once(good, "ixx=\"6.836\"", "ixx=\"inf\""),
+                  "link link_2: inertia ixx must be in (0, 10000] kg m^2, got inf");
   expect_rejected("huge_inertia", replace_once(good, "ixx=\"6.836\"", "ixx=\"1e308\""),
                   "link link_2: inertia ixx must be in (0, 10000] kg m^2");
   expect_rejected("not_a_rigid_body", replace_once(good, "ixx=\"6.836\"", "ixx=\"0.5\""),

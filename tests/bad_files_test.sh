@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# No bad file ends in a silent wrong result: a corrupt recording, URDF or envelope
+# is refused in one line naming the file and the field, with a non-zero exit, and
+# nothing is written where the command would have written.
+set -u
+twin="$1"
+shipped="$2"  # the shipped models folder: the URDF and its meshes
+dir="$(mktemp -d)"
+trap 'rm -rf "$dir"' EXIT
+source "$(dirname "$0")/support/check.sh"
+refused() {  # refused NAME EXPECTED_WORDS ARGS...
+  fails_in_one_line "$1" "$2" "$twin" "${@:3}"
+}
+nothing_at() {  # nothing_at NAME PATH: the command left no file (or folder with files) there
+  check "$1: nothing written" bash -c "! test -e '$2' || test -z \"\$(find '$2' -type f)\""
+}
+
+# --- recordings ---
+"$twin" record --joint A1 --pose shorter --payload 6 --out "$dir/good.csv" > /dev/null 2>&1
+check "the test's recording" test -s "$dir/good.csv"
+# A1 = 1e308 on one sample line (the 20th of the file).
+awk -F, 'BEGIN{OFS=","} NR==20{$2="1e308"} {print}' "$dir/good.csv" > "$dir/huge.csv"
+refused "derive: A1 = 1e308" "huge.csv:20: A1: 1e+308" derive --in "$dir/huge.csv" --out "$dir/huge_profile.csv"
+nothing_at "derive: A1 = 1e308" "$dir/huge_profile.csv"
+mkdir -p "$dir/grid/A1" && cp "$dir/huge.csv" "$dir/grid/A1/huge.csv"
+refused "train: a recording with A1 = 1e308" "huge.csv:20: A1: 1e+308" \
+  train --data "$dir/grid" --joint A1 --model "$dir/model_huge"
+nothing_at "train: a recording with A1 = 1e308" "$dir/model_huge"
+
+# CRLF line ends are an editor's, not an error: read as the LF file is.
+sed 's/$/\r/' "$dir/good.csv" > "$dir/crlf.csv"
+"$twin" derive --in "$dir/good.csv" --out "$dir/lf_profile.csv" > /dev/null 2>&1
+"$twin" derive --in "$dir/crlf.csv" --out "$dir/crlf_profile.csv" > /dev/null 2> "$dir/err"
+check "derive: a CRLF recording is read" test "$(tail -n +3 "$dir/crlf_profile.csv" | md5sum)" = \
+  "$(tail -n +3 "$dir/lf_profile.csv" | md5sum)"
+
+# A line longer than 64 KiB is refused as soon as it is seen: 1 MB without a newline.
+{ echo "# twin-recording 1"; head -c 1000000 /dev/zero | tr '\0' '0'; } > "$dir/long.csv"
+refused "derive: a line over 64 KiB" "long.csv:2: line longer than 64 KiB" \
+  derive --in "$dir/long.csv" --out "$dir/long_profile.csv"
+nothing_at "derive: a line over 64 KiB" "$dir/long_profile.csv"
+
+# --- the URDF (the models folder a user points the twin at) ---
+mkdir -p "$dir/cell" && cp -r "$shipped/assets" "$dir/cell/assets"
+sed 's|<mass value="232"/>|<mass value="1e308"/>|' "$shipped/kr210_r2700_extra.urdf" > "$dir/cell/kr210_r2700_extra.urdf"
+KR210_TWIN_MODELS="$dir/cell" refused "record: a link mass of 1e308" "kr210_r2700_extra.urdf: link .*mass.*got 1e308" \
+  record --joint A1 --out "$dir/heavy.csv"
+nothing_at "record: a link mass of 1e308" "$dir/heavy.csv"
+sed 's|<mass value="232"/>|<mass value="nan"/>|' "$shipped/kr210_r2700_extra.urdf" > "$dir/cell/kr210_r2700_extra.urdf"
+KR210_TWIN_MODELS="$dir/cell" refused "record: a link mass of nan, shown as nan" "link .*mass.*got nan" \
+  record --joint A1 --out "$dir/nan.csv"
+nothing_at "record: a link mass of nan" "$dir/nan.csv"
+
+# --- envelope files ---
+"$twin" record-grid --joint E1 --out "$dir/e1grid" > /dev/null 2>&1
+"$twin" train --data "$dir/e1grid" --joint E1 --models linear --model "$dir/m" > /dev/null 2>&1
+check "the test's envelope" test -s "$dir/m/envelope/E1.json"
+plan() { echo plan --joint E1 --pose shorter --payload 76 --model "$1" --data "$dir/e1grid" --recording "$dir/plan_out"; }
+"$twin" $(plan "$dir/m") > /dev/null 2>&1
+check "plan on the good envelope" test $? -eq 0
+rm -rf "$dir/plan_out"
+edited() {  # edited NAME PYTHON_ON_Y: a copy of the model whose E1 envelope's y is changed
+  rm -rf "$dir/$1" && cp -r "$dir/m" "$dir/$1"
+  python3 -c "
+import json, sys; p = sys.argv[1]; d = json.load(open(p)); y = d['y']
+$2
+json.dump(d, open(p, 'w'))" "$dir/$1/envelope/E1.json"
+}
+edited fast "for r in y: r[0] = r[0] * 10 if r[0] is not None else None"
+refused "plan: envelope velocity peaks x10" "fast/envelope/E1.json: y\[0\] v: the peak .*rated velocity" $(plan "$dir/fast")
+nothing_at "plan: envelope velocity peaks x10" "$dir/plan_out"
+edited negative "y[0][1] = -abs(y[0][1] or 1)"
+refused "plan: a negative peak" "negative/envelope/E1.json: y\[0\] 1/a_accel: " $(plan "$dir/negative")
+edited zero_jerk "y[0][3] = 0"
+refused "plan: a jerk of 0" "zero_jerk/envelope/E1.json: y\[0\] 1/j: 0 " $(plan "$dir/zero_jerk")
+edited huge_jerk "y[0][3] = 1e308"
+refused "plan: a jerk of 1e308" "huge_jerk/envelope/E1.json: y\[0\] 1/j: the peak" $(plan "$dir/huge_jerk")
+nothing_at "plan: bad envelopes" "$dir/plan_out"
+
+echo "bad_files_test: $passes passed, $failures failed"
+test "$failures" -eq 0
