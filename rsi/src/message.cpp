@@ -45,9 +45,10 @@ bool to_u64(std::string_view text, std::uint64_t* out) {
   std::uint64_t v = 0;
   for (char c : text) {
     if (c < '0' || c > '9') return false;
-    const std::uint64_t next = v * 10 + static_cast<std::uint64_t>(c - '0');
-    if (next < v) return false;
-    v = next;
+    // Checked before multiplying: a wrapped product can land above v (9e19 would read as 1.6e19).
+    const auto digit = static_cast<std::uint64_t>(c - '0');
+    if (v > (UINT64_MAX - digit) / 10) return false;
+    v = v * 10 + digit;
   }
   *out = v;
   return true;
@@ -190,8 +191,10 @@ bool read_value(std::string_view text, ValueType type, double* out) {
       if (text.empty() || iequals(text, "FALSE")) return *out = 0, true;
       if (iequals(text, "TRUE")) return *out = 1, true;
       return to_double(text, out);
-    case ValueType::kDouble:
-    case ValueType::kLong: return to_double(text, out);
+    case ValueType::kDouble: return to_double(text, out);
+    case ValueType::kLong:
+      // Only what the writer can write back as an integer.
+      return to_double(text, out) && std::abs(*out) <= kMaxLong;
   }
   return false;
 }
@@ -208,15 +211,17 @@ class Writer {
     len_ += static_cast<size_t>(n);
     return true;
   }
-  // Six decimals as RSI writes them; a magnitude that would not read back
-  // within the parser's 63 characters goes in exponent form.
+  // Six decimals as RSI writes them. From 1e15 on, 17 significant digits in
+  // exponent form: at most 24 characters, within the parser's 63 for every finite
+  // double, and exact (rounding to fewer digits could print DBL_MAX as a number
+  // past it, which reads back as inf and is refused).
   void number(double v, ValueType type) {
     if (type == ValueType::kString) return;
     if (!std::isfinite(v)) v = 0;
     if (type == ValueType::kBool) put("%d", v != 0 ? 1 : 0);
-    else if (type == ValueType::kLong) put("%lld", static_cast<long long>(std::clamp(std::round(v), -9.2e18, 9.2e18)));
+    else if (type == ValueType::kLong) put("%lld", static_cast<long long>(std::clamp(std::round(v), -kMaxLong, kMaxLong)));
     else if (std::abs(v) < 1e15) put("%.6f", v);
-    else put("%.9e", v);
+    else put("%.16e", v);
   }
   size_t done() const { return ok_ ? len_ : 0; }
 
@@ -488,9 +493,10 @@ ParseStatus Layout::parse_robot(std::string_view datagram, RobotMessage* out) co
     if (!out->data.present[k]) continue;
     const double value = out->data.value[k];
     if (send_[k].binding == Binding::kDelay) {
-      // A count: out of range is as malformed as a bad number.
-      if (!(std::abs(value) < 1e15)) return ParseStatus::kMalformed;
-      out->delay = static_cast<long>(value);
+      // A count (KRL's INT): out of its range is as malformed as a bad number, and
+      // the range check comes first, for a cast of a double out of range is undefined.
+      if (!(std::abs(value) <= kMaxDelay)) return ParseStatus::kMalformed;
+      out->delay = std::lround(value);
       out->has_delay = true;
     } else if (Values* v = robot_values(out, send_[k].binding)) {
       v->v[send_[k].member_index] = value;

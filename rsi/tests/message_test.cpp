@@ -1,25 +1,18 @@
 // RSI messages: what real controllers send is understood, what we write is
 // compact and exact, bad datagrams are refused with a status, the config file is
-// read with its errors located, and a seeded mutation fuzz finds no crash.
+// read with its errors located (the seeded fuzz: fuzz_test.cpp).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <random>
 #include <string>
 
 #include "allocation_counter.hpp"
+#include "config_text.hpp"
 #include "twin/rsi/config.hpp"
 #include "twin/rsi/message.hpp"
 
 namespace twin::rsi {
 namespace {
 
-std::string example_config() { return std::string(TWIN_RSI_CONFIG_DIR) + "/rsi_ethernet.xml"; }
-
-int fuzz_count() {
-  const char* env = std::getenv("TWIN_FUZZ_COUNT");
-  return env ? std::max(1, std::atoi(env)) : 200000;
-}
 
 TEST(RsiConfig, TheExampleConfigOfThisCell) {
   const RsiConfig c = read_config(example_config());
@@ -148,17 +141,6 @@ TEST(RsiMessage, TheCyclePathAllocatesNothing) {
   EXPECT_EQ(allocations, 0);
 }
 
-// A config of one's own: head, SEND and RECEIVE elements.
-std::string config_with(const std::string& send, const std::string& receive, const std::string& onlysend = "FALSE") {
-  return "<ROOT><CONFIG><IP_NUMBER>127.0.0.1</IP_NUMBER><PORT>49152</PORT><SENTYPE>Cell</SENTYPE><ONLYSEND>" + onlysend +
-         "</ONLYSEND></CONFIG><SEND><ELEMENTS>" + send + "</ELEMENTS></SEND><RECEIVE><ELEMENTS>" + receive +
-         "</ELEMENTS></RECEIVE></ROOT>";
-}
-std::string element(const std::string& tag, const std::string& type, const std::string& indx, int holdon = 0) {
-  return "<ELEMENT TAG=\"" + tag + "\" TYPE=\"" + type + "\" INDX=\"" + indx + "\" HOLDON=\"" + std::to_string(holdon) +
-         "\"/>";
-}
-
 TEST(RsiLayout, TheConfigsOwnTagNamesAreWrittenAndRead) {
   std::string receive;
   for (int k = 1; k <= 6; ++k) receive += element("AKorr.A" + std::to_string(k), "DOUBLE", std::to_string(k), 1);
@@ -264,160 +246,6 @@ TEST(RsiConfig, ConfigsOfEveryShapeAreReadAndBadOnesNamed) {
   refused(config_with("", element("DEF_Nothing", "DOUBLE", "INTERNAL")), "DEF_Nothing");
   refused(config_with(element("DEF_EStr", "STRING", "INTERNAL"), element("Stop", "BOOL", "1")), "DEF_EStr");
   refused(config_with("", element("AK.A1", "FLOAT", "1")), "TYPE");
-}
-
-// Random valid configs: element names, members, types, internal values and
-// channels drawn from a seeded generator. Every message a layout writes parses
-// back to the same values, and mutations of it never crash.
-TEST(RsiFuzz, MessagesOfRandomValidConfigsRoundTrip) {
-  std::mt19937_64 rng(7);
-  const auto pick = [&](int n) { return static_cast<int>(rng() % static_cast<std::uint64_t>(n)); };
-  const char* names[] = {"AK", "AKorr", "EK", "RKorr", "DiO", "DiL", "GPIO", "Out", "Tech_x", "Sig-1", "_u"};
-  const char* members[] = {"A1", "A2", "A3", "A4", "A5", "A6", "E1", "X", "Y", "Z", "01", "02", "b"};
-  const char* types[] = {"DOUBLE", "LONG", "BOOL", "STRING"};
-  const char* send_internal[] = {"DEF_RIst", "DEF_AIPos", "DEF_ASPos", "DEF_EIPos", "DEF_Delay", "DEF_MACur", "DEF_Tech.C1"};
-  const char* receive_internal[] = {"DEF_EStr", "DEF_Tech.T2"};
-  const int configs = std::max(20, fuzz_count() / 1000);
-  int round_trips = 0;
-  for (int c = 0; c < configs; ++c) {
-    std::string side_text[2];
-    for (int side = 0; side < 2; ++side) {
-      std::vector<std::string> used;
-      int channel = 1;
-      for (int e = 0, n = 1 + pick(12); e < n; ++e) {
-        std::string tag;
-        std::string type = types[pick(4)];
-        bool internal = pick(4) == 0;
-        if (internal) {
-          tag = side == 0 ? send_internal[pick(7)] : receive_internal[pick(2)];
-          type = tag == "DEF_EStr" ? "STRING" : tag == "DEF_Delay" ? "LONG" : "DOUBLE";
-        } else if (pick(3) == 0) {
-          tag = names[pick(11)];  // a text element
-        } else {
-          tag = std::string(names[pick(11)]) + "." + members[pick(13)];
-        }
-        // One element is either text or members, and each value once.
-        const std::string element = tag.substr(0, tag.find('.'));
-        const bool text = tag.find('.') == std::string::npos;
-        bool clash = false;
-        for (const std::string& u : used)
-          clash = clash || u == tag || (u.substr(0, u.find('.')) == element && (text || u.find('.') == std::string::npos));
-        if (clash) continue;
-        used.push_back(tag);
-        side_text[side] += "<ELEMENT TAG=\"" + tag + "\" TYPE=\"" + type + "\" INDX=\"" +
-                           (internal ? std::string("INTERNAL") : std::to_string(channel++)) + "\" HOLDON=\"" +
-                           std::to_string(pick(2)) + "\"/>";
-      }
-    }
-    RsiConfig config;
-    try {
-      config = parse_config(config_with(side_text[0], side_text[1]), "random.xml");
-    } catch (const std::runtime_error& e) {
-      ADD_FAILURE() << "a valid config refused: " << e.what();
-      continue;
-    }
-    const Layout layout(config);
-    for (int m = 0; m < 20; ++m) {
-      RobotMessage rob;
-      SensorMessage sen;
-      const auto value = [&](Side side, int k) {
-        switch (layout.type(side, k)) {
-          case ValueType::kBool: return static_cast<double>(pick(2));
-          case ValueType::kLong: return static_cast<double>(pick(200001) - 100000);
-          case ValueType::kString: return 0.0;
-          case ValueType::kDouble: break;
-        }
-        return std::round((static_cast<double>(rng() % 2000001) - 1000000) * 1e-3 * 1e6) / 1e6;
-      };
-      for (int k = 0; k < layout.values(Side::kSend); ++k) rob.data.value[k] = value(Side::kSend, k);
-      for (int k = 0; k < layout.values(Side::kReceive); ++k) sen.data.value[k] = value(Side::kReceive, k);
-      rob.ipoc = sen.ipoc = rng() % 1000000000;
-      char buf[kMaxDatagram];
-      const std::string rob_text(buf, layout.write_robot(rob, buf, sizeof buf));
-      const std::string sen_text(buf, layout.write_sensor(sen, buf, sizeof buf));
-      RobotMessage rob_back;
-      SensorMessage sen_back;
-      ASSERT_EQ(layout.parse_robot(rob_text, &rob_back), ParseStatus::kOk) << rob_text;
-      ASSERT_EQ(layout.parse_sensor(sen_text, &sen_back), ParseStatus::kOk) << sen_text;
-      EXPECT_EQ(rob_back.ipoc, rob.ipoc);
-      EXPECT_EQ(rob_back.undeclared + sen_back.undeclared, 0);
-      for (int k = 0; k < layout.values(Side::kSend); ++k)
-        if (layout.binding(Side::kSend, k) == Binding::kNone)
-          EXPECT_EQ(rob_back.data.value[k], rob.data.value[k]) << rob_text;
-      for (int k = 0; k < layout.values(Side::kReceive); ++k) {
-        const Binding b = layout.binding(Side::kReceive, k);
-        if (b == Binding::kNone) EXPECT_EQ(sen_back.data.value[k], sen.data.value[k]) << sen_text;
-        EXPECT_TRUE(sen_back.data.present[k]) << sen_text;
-      }
-      ++round_trips;
-      // Mutations: a status, never a crash.
-      for (int f = 0; f < 20; ++f) {
-        std::string x = f % 2 ? rob_text : sen_text;
-        const size_t at = rng() % x.size();
-        x.insert(at, x.substr(rng() % x.size(), rng() % 40));
-        if (rng() % 2) x.erase(rng() % x.size(), 1 + rng() % 6);
-        RobotMessage r;
-        SensorMessage t;
-        layout.parse_robot(x, &r);
-        layout.parse_sensor(x, &t);
-      }
-    }
-  }
-  std::printf("[ measured ] %d random configs, %d message pairs round-tripped\n", configs, round_trips);
-  EXPECT_GT(round_trips, configs * 10);
-}
-
-// Seeded mutations of valid messages and configs: flipped, inserted, deleted and
-// duplicated bytes. No crash, no hang; every result is a status or an exception.
-TEST(RsiFuzz, MutatedDatagramsAndConfigsNeverCrash) {
-  const Layout layout(read_config(example_config()));
-  char buf[kMaxDatagram];
-  RobotMessage r;
-  r.aipos.v = {1, -2, 3, -4, 5, -6};
-  r.ipoc = 123456;
-  const std::string rob(buf, layout.write_robot(r, buf, sizeof buf));
-  SensorMessage s;
-  s.ipoc = 123456;
-  const std::string sen(buf, layout.write_sensor(s, buf, sizeof buf));
-  const std::string cfg = [] {
-    std::FILE* f = std::fopen(example_config().c_str(), "rb");
-    std::string t;
-    for (int c; (c = std::fgetc(f)) != EOF;) t += static_cast<char>(c);
-    std::fclose(f);
-    return t;
-  }();
-  std::mt19937_64 rng(2024);
-  const char alphabet[] = "<>/=\" \n\t.-0123456789eEAIPOCRobSenTypeKUKAX";
-  auto mutate = [&](std::string x) {
-    const int edits = 1 + static_cast<int>(rng() % 6);
-    for (int e = 0; e < edits && !x.empty(); ++e) {
-      const size_t at = rng() % x.size();
-      switch (rng() % 4) {
-        case 0: x[at] = alphabet[rng() % (sizeof alphabet - 1)]; break;
-        case 1: x.insert(at, 1, alphabet[rng() % (sizeof alphabet - 1)]); break;
-        case 2: x.erase(at, 1 + rng() % 8); break;
-        case 3: x.insert(at, x.substr(at, rng() % 64)); break;
-      }
-    }
-    return x;
-  };
-  int ok = 0, refused = 0;
-  const int n = fuzz_count();
-  for (int k = 0; k < n; ++k) {
-    RobotMessage m;
-    SensorMessage t;
-    (parse_robot_message(mutate(rob), &m) == ParseStatus::kOk ? ok : refused)++;
-    (parse_sensor_message(mutate(sen), "TwinKR210", &t) == ParseStatus::kOk ? ok : refused)++;
-    if (k % 20 == 0) {
-      try {
-        parse_config(mutate(cfg), "fuzz.xml");
-      } catch (const std::runtime_error&) {
-      }
-    }
-  }
-  std::printf("[ measured ] %d mutated datagrams: %d parsed, %d refused with a status\n", 2 * n, ok, refused);
-  EXPECT_GT(refused, 0);
-  EXPECT_GT(ok, 0);
 }
 
 }  // namespace

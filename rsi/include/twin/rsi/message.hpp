@@ -41,6 +41,11 @@ constexpr int kValues = 6;
 constexpr int kMaxWireValues = 128;
 // Attributes of one element a parser looks at; more refuse the message.
 constexpr int kMaxAttributes = 64;
+// Number ranges the parser accepts, so that every value it takes is written back
+// as read: a LONG as a 64-bit integer (larger is malformed), Delay as KRL's 32-bit
+// INT. DOUBLEs: any finite number of at most 63 characters.
+constexpr double kMaxLong = 9.2e18;
+constexpr double kMaxDelay = 2147483647.0;
 
 // One six-value element (RIst/RSol: X Y Z A B C; AIPos/ASPos: A1..A6; EIPos/ESPos: E1..E6).
 struct Values {
