@@ -452,6 +452,26 @@ fails_in_one_line "drive --program: a bad program named with its field" "bad_pro
   --listen "127.0.0.1:$((port + 2))" --program "$dir/bad_prog.json"
 }
 
+section_log_full() {
+# A message log that cannot be written (a full disk: /dev/full) ends both runs
+# with one line naming the file and a non-zero exit, not a cut log and exit 0.
+"$twin" drive --config "$config" --listen "127.0.0.1:$((port + 3))" "${motion[@]}" --bounds oracle --log /dev/full \
+  > /dev/null 2> "$dir/drive.err" &
+client=$!
+bound "$((port + 3))"
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 3))" "${seeded[@]}" --lockstep --timeout 10 \
+  --log /dev/full > /dev/null 2> "$dir/serve.err"
+local serve_rc=$?
+wait "$client"
+local drive_rc=$?
+for side in serve drive; do
+  local rc="${side}_rc"
+  check "log on a full disk: $side exits non-zero" test "${!rc}" -ne 0
+  check "log on a full disk: $side says so in one line" test "$(wc -l < "$dir/$side.err")" -eq 1
+  check "log on a full disk: $side names the log" grep -q -- "/dev/full.*--log" "$dir/$side.err"
+done
+}
+
 case "$section" in
   wrong-ipoc | junk | oversized | third) section_bad_replies "$section" ;;
   *)
