@@ -452,6 +452,15 @@ fails_in_one_line "drive --program: a bad program named with its field" "bad_pro
   --listen "127.0.0.1:$((port + 2))" --program "$dir/bad_prog.json"
 }
 
+section_silent() {
+# Lock-step with no client at all: each cycle waits 5 s for its reply; after 10 s
+# without one the run ends, "client silent", instead of waiting out Timeout cycles.
+local t0=$SECONDS
+"$twin" serve --config "$config" --sensor "127.0.0.1:$((port + 1))" "${seeded[@]}" --lockstep --json > "$dir/silent.json"
+check "lock-step, no client: ended as client silent" test "$(field "$dir/silent.json" ended_by)" = "client silent"
+check "lock-step, no client: within 20 s" test $((SECONDS - t0)) -lt 20
+}
+
 section_log_full() {
 # A message log that cannot be written (a full disk: /dev/full) ends both runs
 # with one line naming the file and a non-zero exit, not a cut log and exit 0.

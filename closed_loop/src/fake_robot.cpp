@@ -327,6 +327,12 @@ ServeSummary run_serve(const ServeOptions& options) {
   const auto wait = o.lockstep ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.lockstep_wait_s))
                                : std::chrono::duration_cast<Clock::duration>(std::chrono::microseconds(3800));
   FakeRobot::Ended ended = FakeRobot::Ended::kNo;
+  // In lock-step each unanswered cycle waits its full wait, so a client that is
+  // gone would hold the run for Timeout of them (100 x 5 s); silent this long in
+  // a row, it ends the run instead.
+  const auto silence_limit = 2 * wait;
+  auto last_answer = Clock::now();
+  bool client_silent = false;
   while (fake.cycles() < o.max_cycles && !log.failed()) {
     const size_t n = fake.write_robot(out, sizeof out);
     socket.send_to(sensor, out, n);
@@ -345,6 +351,11 @@ ServeSummary run_serve(const ServeOptions& options) {
       }
       log.add(micros(t0, Clock::now()) * 1e-6, "<sen", in, std::min<size_t>(got, rsi::kMaxDatagram));
       answered = got <= static_cast<long>(rsi::kMaxDatagram) && fake.offer(in, got);
+      if (answered) last_answer = Clock::now();
+    }
+    if (o.lockstep && !config.only_send && Clock::now() - last_answer >= silence_limit) {
+      client_silent = true;
+      break;
     }
     if ((ended = fake.end_cycle(o.max_cycles)) != FakeRobot::Ended::kNo) break;
     if (!o.lockstep) clock.wait_next(&s);
@@ -357,7 +368,7 @@ ServeSummary run_serve(const ServeOptions& options) {
   s.never_received = fake.never_received();
   s.unfilled_send = fake.unfilled_send();
   s.stop_reasons = fake.stop_reasons();
-  s.ended_by = to_string(ended);
+  s.ended_by = client_silent ? "client silent" : to_string(ended);
   s.final_position = controller.measured_position();
   s.sensor = sensor.str();
   s.lockstep = o.lockstep;
