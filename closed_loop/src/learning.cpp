@@ -220,8 +220,15 @@ void write_predictions(const std::string& dir, const limiter::BoundsPredictor& m
     char buf[256];
     for (size_t r = m.begin; r < m.end; ++r) {
       limiter::Bounds b;
-      model.predict(d.x[r], &b);
+      if (model.predict(d.x[r], &b) != limiter::Status::kOk)
+        throw std::runtime_error(path + ": sample " + std::to_string(r - m.begin) + " of " + m.file +
+                                 ": a non-finite feature; this file not written");
       const double n = d.factor[r];
+      // A broken model's NaN would be read back as a value: refused before the one write.
+      for (int q = 0; q < limiter::kQuantities; ++q)
+        if (!std::isfinite(b.value[q]))
+          limiter::check_finite_output(path, "sample " + std::to_string(r - m.begin) + " " +
+                                                 limiter::quantity_name(q) + "_pred", b.value[q]);
       std::snprintf(buf, sizeof buf, "%zu,%.6f,%.6f,%.6f,%.5f,%.5f,%.4f,%.4f\n", r - m.begin, d.x[r][3], d.y[r][0] / n,
                     b.value[0], d.y[r][1] / n, b.value[1], d.y[r][2] / n, b.value[2]);
       text += buf;
