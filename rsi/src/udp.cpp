@@ -35,6 +35,12 @@ std::string Endpoint::str() const {
 UdpSocket::UdpSocket(const Endpoint& local) {
   fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
   if (fd_ < 0) throw std::runtime_error("UDP socket: " + std::string(std::strerror(errno)));
+  // A flood fills the default buffer (about 200 KiB) in a few ms whenever the
+  // owner is not reading (planning, starting up), and the kernel then drops the
+  // peer's own datagram with the junk. Ask for more; the kernel grants at most
+  // net.core.rmem_max, and receive_buffer_bytes() says what it granted.
+  const int wanted = kReceiveBufferBytes;
+  ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &wanted, sizeof wanted);
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&local.address), sizeof local.address) != 0) {
     const std::string why = std::strerror(errno);
     ::close(fd_);
@@ -62,6 +68,12 @@ long UdpSocket::receive(char* buffer, size_t capacity, Endpoint* from, long time
   const ssize_t n = ::recvfrom(fd_, buffer, capacity, MSG_TRUNC, reinterpret_cast<sockaddr*>(&from->address), &len);
   if (n < 0) return -1;
   return static_cast<size_t>(n) > capacity ? static_cast<long>(capacity) + 1 : static_cast<long>(n);
+}
+
+int UdpSocket::receive_buffer_bytes() const {
+  int granted = 0;
+  socklen_t len = sizeof granted;
+  return ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &len) == 0 ? granted : -1;
 }
 
 Endpoint UdpSocket::local() const {

@@ -2,10 +2,13 @@
 // IPOC; everyone else is counted and ignored, without allocating.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <random>
 
 #include "allocation_counter.hpp"
 #include "twin/rsi/robot_lock.hpp"
+#include "twin/rsi/udp.hpp"
 
 namespace twin::rsi {
 namespace {
@@ -77,3 +80,19 @@ TEST(RobotLock, CheckingADatagramAllocatesNothing) {
 
 }  // namespace
 }  // namespace twin::rsi
+
+// A flood must not push the robot's own datagram out of a full buffer: each socket
+// asks for kReceiveBufferBytes and gets what net.core.rmem_max allows (Linux
+// reports twice the data it allows).
+TEST(RobotLock, EachSocketAsksForALargeReceiveBuffer) {
+  long rmem_max = 0;
+  if (std::FILE* f = std::fopen("/proc/sys/net/core/rmem_max", "r")) {
+    if (std::fscanf(f, "%ld", &rmem_max) != 1) rmem_max = 0;
+    std::fclose(f);
+  }
+  if (rmem_max <= 0) GTEST_SKIP() << "net.core.rmem_max is not readable here";
+  twin::rsi::UdpSocket socket(twin::rsi::Endpoint::parse("127.0.0.1:0", "test"));
+  const long expected = 2 * std::min<long>(rmem_max, twin::rsi::UdpSocket::kReceiveBufferBytes);
+  std::printf("[ measured ] receive buffer granted %d bytes (rmem_max %ld)\n", socket.receive_buffer_bytes(), rmem_max);
+  EXPECT_EQ(socket.receive_buffer_bytes(), expected);
+}

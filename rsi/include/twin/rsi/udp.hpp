@@ -36,6 +36,10 @@ class UdpSocket {
   static constexpr long kTimeout = -2;
   long receive(char* buffer, size_t capacity, Endpoint* from, long timeout_us);
   Endpoint local() const;
+  // The receive buffer asked for at bind, and the kernel's grant (its own
+  // bookkeeping included: Linux reports twice what it allows for data).
+  static constexpr int kReceiveBufferBytes = 8 << 20;
+  int receive_buffer_bytes() const;
 
  private:
   int fd_ = -1;
