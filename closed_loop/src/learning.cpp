@@ -55,10 +55,12 @@ json derive_profile(const DeriveOptions& o) {
     std::snprintf(buf, sizeof buf, "%.3f", r.time_s[k]);
     text += buf;
     for (size_t i = 0; i < axes.size(); ++i) {
-      const std::string row = "sample " + std::to_string(k + 1) + ": " + models::axis_name(axes[i]);
-      limiter::check_finite_output(o.out, row + "_v", d[i].v[k]);
-      limiter::check_finite_output(o.out, row + "_a", d[i].a[k]);
-      limiter::check_finite_output(o.out, row + "_j", d[i].j[k]);
+      const auto field = [&](const char* q) {
+        return [&, q] { return "sample " + std::to_string(k + 1) + ": " + models::axis_name(axes[i]) + q; };
+      };
+      limiter::check_finite_output(o.out, d[i].v[k], field("_v"));
+      limiter::check_finite_output(o.out, d[i].a[k], field("_a"));
+      limiter::check_finite_output(o.out, d[i].j[k], field("_j"));
       std::snprintf(buf, sizeof buf, ",%.6f,%.6f,%.5f,%.4f", r.position_kuka[k][axes[i]], d[i].v[k], d[i].a[k],
                     d[i].j[k]);
       text += buf;
@@ -226,9 +228,9 @@ void write_predictions(const std::string& dir, const limiter::BoundsPredictor& m
       const double n = d.factor[r];
       // A broken model's NaN would be read back as a value: refused before the one write.
       for (int q = 0; q < limiter::kQuantities; ++q)
-        if (!std::isfinite(b.value[q]))
-          limiter::check_finite_output(path, "sample " + std::to_string(r - m.begin) + " " +
-                                                 limiter::quantity_name(q) + "_pred", b.value[q]);
+        limiter::check_finite_output(path, b.value[q], [&] {
+          return "sample " + std::to_string(r - m.begin) + " " + limiter::quantity_name(q) + "_pred";
+        });
       std::snprintf(buf, sizeof buf, "%zu,%.6f,%.6f,%.6f,%.5f,%.5f,%.4f,%.4f\n", r - m.begin, d.x[r][3], d.y[r][0] / n,
                     b.value[0], d.y[r][1] / n, b.value[1], d.y[r][2] / n, b.value[2]);
       text += buf;

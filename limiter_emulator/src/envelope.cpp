@@ -744,15 +744,12 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     }
     if (m.x_.size() != m.y_.size() || m.x_.size() != m.drive_.size() || m.x_.empty())
       throw std::runtime_error(path + ": x, drive and y: expected one row per motion");
-    for (size_t r = 0; r < m.y_.size(); ++r)
-      for (int t = 0; t < kEnvelopeTargets; ++t) {
-        if (std::isnan(m.y_[r][t])) continue;
-        const double peak = m.to_peak(t, m.y_[r][t], m.drive_[r]);
-        if (!(std::isfinite(m.y_[r][t]) && peak > 0 && std::isfinite(peak)))
-          throw std::runtime_error(path + ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": " +
-                                   core::format_value(m.y_[r][t]) + " gives the peak " + core::format_value(peak) +
-                                   ", expected a finite peak > 0");
-      }
+    m.for_each_peak([&](size_t r, int t, double fitted, double peak) {
+      if (!(std::isfinite(fitted) && peak > 0 && std::isfinite(peak)))
+        throw std::runtime_error(path + ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": " +
+                                 core::format_value(fitted) + " gives the peak " + core::format_value(peak) +
+                                 ", expected a finite peak > 0");
+    });
     m.file_ = path;
     if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
     for (double s : m.scale_)
@@ -773,19 +770,16 @@ void EnvelopeModel::check_plausible(const models::AxisData& axis, double accel_c
       {kPlausibleOverCap * jerk_cap * per_si, "jerk cap"}};
   const std::string unit = models::is_linear(axis_) ? "mm" : "deg";
   const char* per[kEnvelopeTargets] = {"/s", "/s^2", "/s^2", "/s^3"};
-  for (size_t r = 0; r < y_.size(); ++r)
-    for (int t = 0; t < kEnvelopeTargets; ++t) {
-      if (std::isnan(y_[r][t])) continue;
-      const double peak = to_peak(t, y_[r][t], drive_[r]);
-      if (peak > limit[t].bound)
-        throw std::runtime_error((file_.empty() ? std::string("envelope of ") + models::axis_name(axis_) : file_) +
-                                 ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": the peak " +
-                                 core::format_value(peak) + " " + unit + per[t] + " is over " +
-                                 core::format_value(limit[t].bound) + ", " +
-                                 core::format_value(t == kPeakVelocity ? kPlausibleOverRated : kPlausibleOverCap) +
-                                 "x " + models::axis_name(axis_) + "'s " + limit[t].what +
-                                 ": not a peak this robot reaches");
-    }
+  for_each_peak([&](size_t r, int t, double, double peak) {
+    if (peak > limit[t].bound)
+      throw std::runtime_error((file_.empty() ? std::string("envelope of ") + models::axis_name(axis_) : file_) +
+                               ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": the peak " +
+                               core::format_value(peak) + " " + unit + per[t] + " is over " +
+                               core::format_value(limit[t].bound) + ", " +
+                               core::format_value(t == kPeakVelocity ? kPlausibleOverRated : kPlausibleOverCap) +
+                               "x " + models::axis_name(axis_) + "'s " + limit[t].what +
+                               ": not a peak this robot reaches");
+  });
 }
 
 std::string envelope_path(const std::string& model_dir, int axis) {

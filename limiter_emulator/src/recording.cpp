@@ -82,10 +82,9 @@ void check_meta(const std::string& path, int line, const RecordingMeta& m) {
 
 }  // namespace
 
-void check_finite_output(const std::string& path, const std::string& field, double value) {
-  if (!std::isfinite(value))
-    throw std::runtime_error(path + ": " + field + ": " + core::format_value(value) +
-                             " is not a finite number; nothing written");
+void non_finite_output(const std::string& path, const std::string& field, double value) {
+  throw std::runtime_error(path + ": " + field + ": " + core::format_value(value) +
+                           " is not a finite number; nothing written");
 }
 
 void write_file_atomically(const std::string& path, const std::string& text) {
@@ -142,11 +141,12 @@ void write_recording(const std::string& path, const Recording& r) {
     throw std::runtime_error(path + ": " + std::to_string(r.torque_nm.size()) + " torque rows for " +
                              std::to_string(r.time_s.size()) + " samples");
   for (size_t k = 0; k < r.time_s.size(); ++k) {
-    const std::string row = "sample " + std::to_string(k + 1) + ": ";
-    check_finite_output(path, row + "time_s", r.time_s[k]);
+    const auto field = [k](const std::string& name) { return "sample " + std::to_string(k + 1) + ": " + name; };
+    check_finite_output(path, r.time_s[k], [&] { return field("time_s"); });
     for (int i = 0; i < models::kAxes; ++i) {
-      check_finite_output(path, row + models::axis_name(i), r.position_kuka[k][i]);
-      if (torques) check_finite_output(path, row + "tau_" + models::axis_name(i), r.torque_nm[k][i]);
+      check_finite_output(path, r.position_kuka[k][i], [&] { return field(models::axis_name(i)); });
+      if (torques)
+        check_finite_output(path, r.torque_nm[k][i], [&] { return field(std::string("tau_") + models::axis_name(i)); });
     }
   }
   text += kColumns;

@@ -141,15 +141,7 @@ struct LoopOptions {
 
 ClosedLoopSpec loop_spec(const Robot& r, const LoopOptions& o) {
   ClosedLoopSpec spec;
-  spec.motion.joints = sim::parse_joints(o.joints);
-  spec.motion.pose = o.pose;
-  spec.motion.payload_kg = r.payload_kg;
-  spec.motion.disc_offset_m = r.disc_offset_m;
-  spec.motion.tool = r.tool;
-  spec.motion.start_kuka = o.start;
-  spec.motion.target_kuka = o.target;
-  spec.motion.start_pose_kuka = o.start_pose;
-  spec.motion.truth = r.truth;
+  spec.motion = motion_spec(r, o.joints, o.pose, o.start, o.target, o.start_pose);
   spec.planner = app::parse_planner(o.planner);
   spec.margin = o.margin;
   if (o.jerk_weight) spec.jerk_weight = *o.jerk_weight;

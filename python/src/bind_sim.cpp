@@ -70,19 +70,10 @@ limiter::DerivationOptions derivation(double cutoff_hz, int order) {
 std::shared_ptr<Motion> run_ptp(const Robot& r, const std::string& joints, const std::string& pose,
                                 std::vector<double> start, std::vector<double> target, std::vector<double> start_pose,
                                 double speed, std::uint64_t seed, double encoder_noise, double cutoff_hz, int order) {
-  sim::ExperimentSpec spec;
-  spec.joints = sim::parse_joints(joints);
-  spec.pose = pose;
-  spec.payload_kg = r.payload_kg;
-  spec.disc_offset_m = r.disc_offset_m;
-  spec.tool = r.tool;
-  spec.start_kuka = std::move(start);
-  spec.target_kuka = std::move(target);
-  spec.start_pose_kuka = std::move(start_pose);
+  sim::ExperimentSpec spec = motion_spec(r, joints, pose, std::move(start), std::move(target), std::move(start_pose));
   spec.speed_percent = speed;
   spec.seed = seed;
   spec.encoder_noise = encoder_noise;
-  spec.truth = r.truth;
   const limiter::DerivationOptions o = derivation(cutoff_hz, order);
   auto m = std::make_shared<Motion>();
   sim::ExperimentResult run = sim::run_experiment(*r.description, spec);

@@ -11,6 +11,7 @@
 #include "twin/limiter/recording.hpp"
 #include "twin/models/load_data.hpp"
 #include "twin/models/robot.hpp"
+#include "twin/sim/experiment.hpp"
 #include "twin/sim/truth.hpp"
 
 namespace twin::python {
@@ -25,6 +26,24 @@ struct Robot {
   bool tool_named = false;  // tool= or payload= given: a program, which names its own, refuses it
   sim::TruthSpec truth;
 };
+
+// A motion of this Robot as `twin record` and `twin plan` take it: the Robot's tool
+// (or barbell) and truth, the joints, pose and KUKA start/target the caller gives.
+inline sim::ExperimentSpec motion_spec(const Robot& r, const std::string& joints, const std::string& pose,
+                                       std::vector<double> start, std::vector<double> target,
+                                       std::vector<double> start_pose) {
+  sim::ExperimentSpec spec;
+  spec.joints = sim::parse_joints(joints);
+  spec.pose = pose;
+  spec.payload_kg = r.payload_kg;
+  spec.disc_offset_m = r.disc_offset_m;
+  spec.tool = r.tool;
+  spec.start_kuka = std::move(start);
+  spec.target_kuka = std::move(target);
+  spec.start_pose_kuka = std::move(start_pose);
+  spec.truth = r.truth;
+  return spec;
+}
 
 // A run as a recording measures it, with the thesis's derivatives of every axis.
 struct Motion {

@@ -219,6 +219,14 @@ class EnvelopeModel {
   double inertia(const MotionDrive& drive) const;      // with inertia_offset_
   double to_fitted(int target, double peak, const MotionDrive& drive) const;
   double to_peak(int target, double fitted, const MotionDrive& drive) const;
+  // f(row, target, fitted, peak) for every fitted peak of the training motions
+  // (NaN: a peak the motion never reached, skipped): what the file checks look at.
+  template <class F>
+  void for_each_peak(F&& f) const {
+    for (size_t r = 0; r < y_.size(); ++r)
+      for (int t = 0; t < kEnvelopeTargets; ++t)
+        if (!std::isnan(y_[r][t])) f(r, t, y_[r][t], to_peak(t, y_[r][t], drive_[r]));
+  }
 
   // The fit without the training motion `excluded` (x_.size() = none), nor any
   // within `exclude_d2` of x (squared standardized geometry distance; 0 = none),

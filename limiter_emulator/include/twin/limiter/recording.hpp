@@ -12,6 +12,7 @@
 // Recordings of a real cell in this format are used exactly like the twin's.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -73,7 +74,13 @@ RecordingMeta read_recording_meta(const std::string& path);
 // ("<path>: <field>: nan is not a finite number; nothing written") for NaN or inf,
 // which would be read back as a value (a recording's "-nan") or as null (JSON).
 // Writers call it on every value before the one atomic write, so nothing is half written.
-void check_finite_output(const std::string& path, const std::string& field, double value);
+// `field()` names the value and is called only for a bad one, so that a writer of
+// many numbers does not build a name for each.
+[[noreturn]] void non_finite_output(const std::string& path, const std::string& field, double value);
+template <class Field>
+void check_finite_output(const std::string& path, double value, Field&& field) {
+  if (!std::isfinite(value)) non_finite_output(path, field(), value);
+}
 
 // Writes `text` to `path` atomically (temporary file in the same folder, then
 // rename). Throws std::runtime_error naming the file.
