@@ -88,6 +88,7 @@ void register_plan(CLI::App& app) {
       validate(*spec, models::load_default_robot());
       closed_loop::require_models(*spec);
       const ClosedLoopResult r = run_closed_loop(models::load_default_robot(), *spec);
+      require_bounds_held(r.bounds_error);
       if (!trace->empty()) write_trace(*trace, r, spec->motion);
       if (!recording->empty()) write_run_recording(*recording, r, spec->motion);
       if (*json) std::cout << closed_loop_json(r).dump() << std::endl;

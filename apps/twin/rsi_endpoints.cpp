@@ -116,6 +116,7 @@ void register_drive(CLI::App& app) {
       const DriveSummary summary = run_drive(o->run);
       if (o->json) std::cout << to_json(summary).dump() << std::endl;
       else std::printf("%s\n", describe(summary).c_str());
+      require_bounds_held(summary.bounds_error);  // after the summary: a robot moved
     });
   });
 }

@@ -320,6 +320,7 @@ ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const Cl
   const int finished_at = plan.finished_at();
   out.cycles = static_cast<int>(cycle_us.size());
   out.planner_result = planner::to_string(plan.result());
+  out.bounds_error = plan.bounds_failure();
   if (controller.stopped()) out.stops.push_back(controller.stop());
   const size_t executed_cycles = out.positions.size();
   // After a stop the controller ignores commands and brakes on its own: that

@@ -130,6 +130,7 @@ nlohmann::json plan_program(const models::RobotDescription& robot, const std::st
   axes.motion.joints = program.moving_axes();
   require_models(axes);
   const app::ProgramLoopResult r = app::run_program_closed_loop(robot, program, spec);
+  for (const app::ClosedLoopResult& step : r.steps) app::require_bounds_held(step.bounds_error);
   write_program_outputs(r, program, spec.motion, files);
   return program_loop_json(r);
 }

@@ -415,6 +415,7 @@ DriveSummary DriveSession::summary() const {
   if (!client_->stop_sent() && s.ended_by == "the robot went silent")
     s.stop_reasons.push_back("the robot stopped sending before the motion was done");
   s.planner_result = planner::to_string(plan.result());
+  s.bounds_error = plan.bounds_failure();
   s.time_ratio = plan.finished_at() > 0 && plan.ptp_time() > 0 ? plan.finished_at() * kRsiCycleS / plan.ptp_time() : 0;
   s.final_position = measured_;
   s.start = plans_[0]->start();
@@ -568,6 +569,7 @@ nlohmann::json base_json(const DriveSummary& s) {
           {"stops", s.stop_reasons.size()},
           {"stop_reasons", s.stop_reasons},
           {"planner_result", s.planner_result},
+          {"bounds_error", s.bounds_error},
           {"time_ratio", s.time_ratio},
           {"final_error", s.final_error},
           {"final_position", kuka_pose(s.final_position)},

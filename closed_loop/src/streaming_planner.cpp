@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/learned_limiter.hpp"
@@ -23,6 +24,7 @@
 #include "twin/planner/safe_brake.hpp"
 #include "twin/planner/target_follower.hpp"
 #include "twin/planner/thesis_planners.hpp"
+#include "twin/planner/watched_bounds.hpp"
 
 namespace twin::app {
 namespace {
@@ -299,10 +301,24 @@ bool program_step_motion(const sim::MotionProgram& program, size_t step, const J
   return !motion->joints.empty();
 }
 
+namespace {
+
+// What the planner's bounds come from, as a failure's message names it.
+std::string bounds_name(const ClosedLoopSpec& spec, bool callers) {
+  if (callers) return "the caller's bounds";
+  const bool ours = plans_from_limits(spec.planner);
+  if (spec.bounds == BoundsKind::kOracle) return ours ? "the oracle (the twin's Limiter)" : "the oracle (the PTP's profile)";
+  return (ours ? "the learned envelope in " : "the conservative next-sample models in ") + spec.model_dir;
+}
+
+}  // namespace
+
 struct StreamingPlanner::Parts {
   std::unique_ptr<limiter::Limiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
   planner::BoundsSource* bounds = nullptr;  // source's, or the caller's
+  std::unique_ptr<planner::WatchedBounds> watched;  // bounds, as the planner asks them
+  std::string bounds_name;                          // what bounds is, for a failure's message
   std::unique_ptr<planner::Planner> plan;
   planner::InputParameter in;
   planner::OutputParameter step;
@@ -378,13 +394,45 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
         p.in.max_velocity[axis] = std::max(p.in.max_velocity[axis], std::abs(x[axis].v));
     }
   p.bounds = bounds ? bounds : p.source.get();
+  p.watched = std::make_unique<planner::WatchedBounds>(*p.bounds, p.in.active);
+  p.bounds_name = bounds_name(spec, bounds != nullptr);
   command_ = start_;
-  result_ = p.plan->begin(p.in, *p.bounds);
+  result_ = p.plan->begin(p.in, *p.watched);
   // The step must not allocate: room for ten times the PTP, or an hour without one.
   cycle_us_.reserve(motion_.ptp_time > 0 ? static_cast<size_t>(10 * motion_.ptp_time / kRsiCycleS) + 500 : 1u << 20);
 }
 
 StreamingPlanner::~StreamingPlanner() = default;
+
+void require_bounds_held(const std::string& bounds_error) {
+  if (!bounds_error.empty()) throw std::runtime_error(bounds_error);
+}
+
+std::string StreamingPlanner::bounds_failure() const {
+  const planner::BoundsFailure& f = parts_->watched->last_failure();
+  if (result_ != planner::Result::kBoundsFailed) return "";
+  // A planner that refused an answer the watch found nothing wrong with.
+  if (!f.failed) return parts_->bounds_name + " failed: its bounds were refused by the planner (" + parts_->plan->name() + ")";
+  std::string pose;
+  for (int i = 0; i < kAxes; ++i) {
+    char axis[64];
+    std::snprintf(axis, sizeof axis, "%s%s %.3f", i ? ", " : "", models::axis_name(i), models::to_kuka(i, f.q[i]));
+    pose += axis;
+  }
+  char when[96];
+  std::snprintf(when, sizeof when, " at cycle %d (t = %.3f s)", cycles_, cycles_ * kRsiCycleS);
+  std::string gave = std::string("\"") + limiter::to_string(f.status) + "\"";
+  if (f.status == limiter::Status::kOk) {
+    const bool linear = models::is_linear(f.axis);
+    char value[160];
+    std::snprintf(value, sizeof value, "%s's %s %s %s/s^n (not finite and > 0)", models::axis_name(f.axis), f.quantity,
+                  core::format_value(f.value * models::kuka_per_si(f.axis)).c_str(),
+                  linear ? "mm" : "deg");
+    gave = value;
+  }
+  return parts_->bounds_name + " failed" + (cycles_ ? when : " before the first cycle") + ": " + f.call + " gave " +
+         gave + " at " + pose + " (deg, E1 mm): the planner stopped";
+}
 
 void StreamingPlanner::set_target(const JointVector& target) { parts_->in.target = target; }
 const planner::State& StreamingPlanner::state() const { return parts_->in.current; }
@@ -395,7 +443,7 @@ planner::Result StreamingPlanner::step(JointVector* command) {
   Parts& p = *parts_;
   if (result_ == planner::Result::kWorking || (p.follows && result_ == planner::Result::kFinished)) {
     const auto t0 = Clock::now();
-    result_ = p.plan->step(p.in, *p.bounds, &p.step);
+    result_ = p.plan->step(p.in, *p.watched, &p.step);
     cycle_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     ++cycles_;
     fallbacks_ += p.step.fell_back;

@@ -120,6 +120,7 @@ TargetStreamResult run_target_stream(const models::RobotDescription& robot, app:
       break;
   }
   out.planner_result = planner::to_string(plan.result());
+  out.bounds_error = plan.bounds_failure();
   if (controller.stopped()) out.stops.push_back(controller.stop());
   const size_t executed = out.positions.size();
   const app::BrakingRows braking = app::brake_to_rest(controller, app::wire_correction(start, command), &out);
@@ -244,6 +245,7 @@ nlohmann::json plan_target_stream(const models::RobotDescription& robot, const s
   follow.motion.joints = stream.axes;
   require_models(follow);
   const TargetStreamResult r = run_target_stream(robot, follow, stream);
+  app::require_bounds_held(r.loop.bounds_error);
   if (!trace.empty()) {
     sim::ExperimentSpec motion = follow.motion;
     motion.joints = stream.axes;

@@ -3,6 +3,7 @@
 // needs no twin; what the twin alone knows is refused in one line.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -72,6 +73,48 @@ TEST(SensorClientWithoutTheTwin, ACallersBoundsSourceReplacesTheModels) {
   EXPECT_EQ(failed.step(&command), planner::Result::kBoundsFailed);
   EXPECT_EQ(command, a1_motion().start);
   EXPECT_THROW(broken.rethrow_error(), std::runtime_error);
+  EXPECT_NE(failed.bounds_failure().find("the caller's bounds failed"), std::string::npos) << failed.bounds_failure();
+  EXPECT_EQ(plan.bounds_failure(), "");
+}
+
+// A source that fails mid-motion (follow asks it every cycle; safe-brake reads
+// its limits once): the planner stops, and what it says names the cycle, the
+// call and the pose it failed at, in one line.
+TEST(SensorClientWithoutTheTwin, ABoundsFailureNamesWhereItHappened) {
+  int calls = 0, fail_after = 1 << 30;
+  planner::FunctionBounds fails_later([&](const JointVector&, const JointVector&, limiter::Limits* out) {
+    if (++calls > fail_after) throw std::runtime_error("predictor failed");
+    for (int i = 0; i < models::kAxes; ++i) out->axis[i] = {60, 150, 150, 1500};
+  });
+  StreamingPlanner plan(models::load_default_robot(), a1_spec(BoundsKind::kReal, PlannerKind::kFollow), a1_motion(),
+                        &fails_later);
+  fail_after = calls + 100;  // what the planner's begin asked, and some cycles
+  JointVector command{};
+  int cycles = 0;
+  while (cycles < 5000 && plan.step(&command) == planner::Result::kWorking) ++cycles;
+  ASSERT_EQ(plan.result(), planner::Result::kBoundsFailed);
+  ASSERT_GT(cycles, 0) << "the source failed before the motion began";
+  const std::string why = plan.bounds_failure();
+  EXPECT_EQ(why.find('\n'), std::string::npos) << why;
+  EXPECT_NE(why.find("the caller's bounds failed at cycle " + std::to_string(cycles + 1)), std::string::npos) << why;
+  EXPECT_NE(why.find("limits gave \"invalid input\" at A1 "), std::string::npos) << why;
+  std::printf("[ message  ] %s\n", why.c_str());
+  EXPECT_THROW(require_bounds_held(why), std::runtime_error);
+  EXPECT_NO_THROW(require_bounds_held(""));
+}
+
+// A model that answers, with a jerk of 0: the planner cannot use it, and the
+// failure names the axis and the value (the robot never moved, silently, before).
+TEST(SensorClientWithoutTheTwin, AnUnusableLimitIsNamed) {
+  planner::FunctionBounds no_jerk([](const JointVector&, const JointVector&, limiter::Limits* out) {
+    for (int i = 0; i < models::kAxes; ++i) out->axis[i] = {60, 150, 150, i == 0 ? 0.0 : 1500.0};
+  });
+  StreamingPlanner plan(models::load_default_robot(), a1_spec(BoundsKind::kReal), a1_motion(), &no_jerk);
+  JointVector command{};
+  EXPECT_EQ(plan.step(&command), planner::Result::kBoundsFailed);
+  EXPECT_NE(plan.bounds_failure().find("before the first cycle: limits gave A1's jerk 0 deg/s^n (not finite and > 0) at A1 0.000"),
+            std::string::npos)
+      << plan.bounds_failure();
 }
 
 TEST(SensorClientWithoutTheTwin, DriveRefusesToStartWithoutAMotion) {

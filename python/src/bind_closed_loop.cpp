@@ -175,6 +175,7 @@ std::shared_ptr<Run> plan(const Robot& r, const std::string& joints, const std::
     result = app::run_closed_loop(*r.description, spec, own.get());
   }
   if (own) own->rethrow_error();
+  app::require_bounds_held(result.bounds_error);  // as twin plan: a broken model, nothing written
   if (!trace.empty()) closed_loop::write_trace(trace, result, spec.motion);
   if (!recording.empty()) closed_loop::write_run_recording(recording, result, spec.motion);
   return make_run(std::move(result), spec.motion.joints);

@@ -200,6 +200,8 @@ def test_a_planner_steps_from_python_to_the_target(robot, oracle):
         (lambda r: kt.plan(r, bounds=lambda q, v: np.ones((3, 3)), **A6), ValueError, "expected 7 rows"),
         (lambda r: kt.plan(r, bounds=lambda q, v: np.full((7, 3), np.nan), **A6), ValueError,
          "A1 velocity: expected a finite limit"),
+        (lambda r: kt.plan(r, bounds=lambda q, v: np.tile([60.0, 150.0, 0.0], (7, 1)), **A6), RuntimeError,
+         "the caller's bounds failed before the first cycle: limits gave A6's jerk 0 deg/s"),
         (lambda r: kt.Planner(r, "nope", lambda q, v: None), ValueError, "--planner: expected"),
         (lambda r: kt.Planner(r, "safe-brake", lambda q, v: None).step(), RuntimeError, "begin"),
         (lambda r: kt.Planner(r, "safe-brake", lambda q, v: None, joints="A6").begin(target=[400]), ValueError,

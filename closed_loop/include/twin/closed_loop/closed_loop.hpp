@@ -101,6 +101,7 @@ struct ClosedLoopResult {
   // to the target then is its end offset (final_command_error).
   bool solved_through = false;
   std::string planner_result;            // the planner's last Result
+  std::string bounds_error;              // StreamingPlanner::bounds_failure(): "" unless the bounds failed
   std::vector<sim::ControlledStop> stops;
   double time_to_target = 0;             // s, commands until the planner finished
   double ptp_time = 0;                   // s, the controller's own 100 % PTP
@@ -213,6 +214,9 @@ class StreamingPlanner {
   // The planner's own state (SI) after its last step: position, v, a, j.
   const planner::State& state() const;
   planner::Result result() const { return result_; }
+  // Why the bounds failed, once result() is kBoundsFailed: the source, the cycle,
+  // the call and the pose it failed at, in one line; "" otherwise.
+  std::string bounds_failure() const;
   int finished_at() const { return finished_at_; }  // cycles, -1 until finished (follow: since it last got there)
   const models::JointVector& start() const { return motion_.start; }
   const models::JointVector& target() const { return motion_.target; }
@@ -241,6 +245,10 @@ class StreamingPlanner {
 // truth's.
 ClosedLoopResult run_closed_loop(const models::RobotDescription& robot, const ClosedLoopSpec& spec,
                                  planner::BoundsSource* bounds = nullptr);
+// A run whose bounds failed (`bounds_error`, ClosedLoopResult's or a drive's) is
+// a broken model, not a result: a command that ran it throws std::runtime_error
+// with it before it writes anything. Campaigns and tuning record it instead.
+void require_bounds_held(const std::string& bounds_error);
 
 // `twin plan --program`: the program's steps in closed loop one after another,
 // each from the pose the last one reached, with the program's tool; the planner

@@ -178,6 +178,7 @@ struct DriveSummary {
   bool reached = false;
   std::vector<std::string> stop_reasons;
   std::string planner_result, ended_by, restart, robot;
+  std::string bounds_error;  // StreamingPlanner::bounds_failure() of the step that ended the session
   double time_ratio = 0, final_error = 0;  // final_error: deg or mm, the robot's own last report
   models::JointVector final_position{}, start{};  // SI
   int cycles = 0, late_packets = 0;  // late packets: the robot's own count (Delay)
