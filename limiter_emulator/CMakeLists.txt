@@ -12,7 +12,8 @@ add_library(twin_limiter
   src/bounds_predictor.cpp
   src/training.cpp
   src/envelope.cpp
-  src/learned_limiter.cpp)
+  src/learned_limiter.cpp
+  src/plausible.cpp)
 target_include_directories(twin_limiter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(twin_limiter PUBLIC twin_models PRIVATE nlohmann_json::nlohmann_json xgboost::xgboost)

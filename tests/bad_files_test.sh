@@ -76,6 +76,37 @@ refused "plan: a jerk of 0" "zero_jerk/envelope/E1.json: y\[0\] 1/j: 0 " $(plan 
 edited huge_jerk "y[0][3] = 1e308"
 refused "plan: a jerk of 1e308" "huge_jerk/envelope/E1.json: y\[0\] 1/j: the peak" $(plan "$dir/huge_jerk")
 nothing_at "plan: bad envelopes" "$dir/plan_out"
+# An envelope must agree with itself: its distance scales are what its motions give,
+# its motions lie in the recording ranges, and an uncalibrated one has no factors.
+edited scaled "d['scale'][1] *= 2"
+refused "plan: an edited distance scale" "scaled/envelope/E1.json: scale start: .*but its motions (x) give" $(plan "$dir/scaled")
+edited far_payload "d['x'][0][0] = 1e6"
+refused "plan: a training payload of 1e6 kg" "far_payload/envelope/E1.json: x\[0\] payload_kg: 1000000 is outside \[0, 1000\] kg" \
+  $(plan "$dir/far_payload")
+edited uncalibrated "d['calibrated'] = False; d['conservative_factor'][0] = 0.9"
+refused "plan: factors in an uncalibrated envelope" 'uncalibrated/envelope/E1.json: conservative_factor, geometry_steps v: an envelope with "calibrated": false' \
+  $(plan "$dir/uncalibrated")
+nothing_at "plan: inconsistent envelopes" "$dir/plan_out"
+
+# --- next-sample model files (twin evaluate and the thesis planners load them) ---
+evaluate() { echo evaluate --models linear --joint E1 --model "$1" --data "$dir/e1grid"; }
+"$twin" $(evaluate "$dir/m") > /dev/null 2>&1
+check "evaluate on the good model" test $? -eq 0
+model_edited() {  # model_edited NAME PYTHON_ON_D: a copy of the model whose linear E1 model is changed
+  rm -rf "$dir/$1" && cp -r "$dir/m" "$dir/$1"
+  python3 -c "
+import json, sys; p = sys.argv[1]; d = json.load(open(p))
+$2
+json.dump(d, open(p, 'w'))" "$dir/$1/linear/E1.json"
+}
+model_edited neg_scale "d['target_scale'][2] = -1"
+refused "evaluate: a negative target scale" "neg_scale/linear/E1.json: target_scale j: -1, expected a finite scale > 0" \
+  $(evaluate "$dir/neg_scale")
+model_edited margin "d['margin'][0] = 0.5"
+refused "evaluate: a margin on a linear model" 'margin/linear/E1.json: alpha, gamma, margin, margin_scale: not 0 in a model of kind "linear"' \
+  $(evaluate "$dir/margin")
+model_edited gamma "d['gamma'] = 1e9"
+refused "evaluate: gamma 1e9" "gamma/linear/E1.json: alpha, gamma: 0, 1e+09, expected" $(evaluate "$dir/gamma")
 
 echo "bad_files_test: $passes passed, $failures failed"
 test "$failures" -eq 0

@@ -58,8 +58,9 @@ class OracleBounds final : public planner::BoundsSource {
 class PredictedBounds final : public planner::BoundsSource {
  public:
   PredictedBounds(std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models,
-                  std::array<limiter::MotionContext, kAxes> contexts, const std::vector<planner::State>* recorded)
-      : models_(std::move(models)), contexts_(contexts), recorded_(recorded) {}
+                  std::array<limiter::MotionContext, kAxes> contexts,
+                  const std::array<limiter::PlausibleLimits, kAxes>& plausible, const std::vector<planner::State>* recorded)
+      : models_(std::move(models)), contexts_(contexts), plausible_(plausible), recorded_(recorded) {}
 
   limiter::Status next_bounds(const planner::State& state, int steps_ahead, planner::Bounds* out) override {
     const size_t k = next_;
@@ -79,6 +80,10 @@ class PredictedBounds final : public planner::BoundsSource {
       limiter::make_features(contexts_[i], models_[i]->info().payload_transform, s, &f);
       limiter::Bounds b;
       if (const limiter::Status st = models_[i]->predict(f, &b); st != limiter::Status::kOk) return st;
+      // A model carried far outside its data can answer what no drive reaches:
+      // that is not a bound to plan with (the planner stops and says where).
+      for (int q = 0; q < limiter::kQuantities; ++q)
+        if (!(std::abs(b.value[q]) <= plausible_[i].of(q))) return limiter::Status::kOutsideModel;
       (*out)[i] = {b.value[0] / scale, b.value[1] / scale, b.value[2] / scale};
       if (steps_ahead == 0) previous_j_[i] = x[i].j;
     }
@@ -88,6 +93,7 @@ class PredictedBounds final : public planner::BoundsSource {
  private:
   std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models_;
   std::array<limiter::MotionContext, kAxes> contexts_;
+  std::array<limiter::PlausibleLimits, kAxes> plausible_;
   const std::vector<planner::State>* recorded_;
   size_t next_ = 1;
   std::array<double, kAxes> previous_j_{};
@@ -363,9 +369,12 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
   } else {
     std::array<std::unique_ptr<limiter::BoundsPredictor>, kAxes> models;
     std::array<limiter::MotionContext, kAxes> contexts;
+    std::array<limiter::PlausibleLimits, kAxes> plausible;
     for (int axis : axes) {
-      models[axis] = limiter::load_predictor(
-          limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis), axis);
+      const std::string file = limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, axis);
+      models[axis] = limiter::load_predictor(file, axis);
+      plausible[axis] = limiter::plausible_limits(robot, axis);
+      limiter::check_plausible(*models[axis], plausible[axis], file);
       limiter::MotionContext& c = contexts[axis];
       c.axis = axis;
       c.payload_kg = payload.mass;
@@ -376,7 +385,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       c.tool_com = payload.com;
       c.speed = 1;
     }
-    p.source = std::make_unique<PredictedBounds>(std::move(models), contexts,
+    p.source = std::make_unique<PredictedBounds>(std::move(models), contexts, plausible,
                                                  spec.bounds == BoundsKind::kArtificial ? &motion_.ptp_profile : nullptr);
   }
   p.in.start = start_;

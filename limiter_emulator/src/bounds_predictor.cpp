@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/recording.hpp"
 
 namespace twin::limiter {
@@ -31,7 +32,14 @@ LinearParameters linear_from_json(const json& m, const std::string& path) {
   p.coef = m.at("coef").get<std::array<FeatureVector, kQuantities>>();
   p.intercept = m.at("intercept").get<std::array<double, kQuantities>>();
   for (double s : p.scale)
-    if (!(s > 0)) throw std::runtime_error(path + ": model.scale: expected positive feature scales");
+    if (!(s > 0 && std::isfinite(s))) throw std::runtime_error(path + ": model.scale: expected positive feature scales");
+  bool finite = true;
+  for (int f = 0; f < kFeatures; ++f) finite = finite && std::isfinite(p.mean[f]);
+  for (int q = 0; q < kQuantities; ++q) {
+    finite = finite && std::isfinite(p.intercept[q]);
+    for (double c : p.coef[q]) finite = finite && std::isfinite(c);
+  }
+  if (!finite) throw std::runtime_error(path + ": model: mean, coef and intercept must be finite");
   return p;
 }
 
@@ -122,7 +130,10 @@ TreeEnsemble ensemble_from_json(const json& j, const std::string& path) {
   auto valid_node = [n](int node) { return node >= 0 && static_cast<size_t>(node) < n; };
   for (int r : t.root)
     if (!valid_node(r)) bad_file(path, "tree root " + std::to_string(r) + " out of range");
+  if (!std::isfinite(t.base_score)) bad_file(path, "tree base_score: expected a finite number");
   for (size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(t.threshold_or_value[k]))
+      bad_file(path, "tree node " + std::to_string(k) + ": threshold_or_value is not a finite float");
     if (t.feature[k] == -1) continue;
     // Children come after their parent, so a corrupt file cannot loop.
     if (t.feature[k] < 0 || t.feature[k] >= kFeatures || !valid_node(t.left[k]) || !valid_node(t.right[k]) ||
@@ -132,7 +143,42 @@ TreeEnsemble ensemble_from_json(const json& j, const std::string& path) {
   return t;
 }
 
+constexpr const char* kQuantityNames[kQuantities] = {"v", "a", "j"};
+
+// The file's own fields agree with each other and with its kind: finite target
+// scales > 0, alpha and gamma as training takes them, and a margin only on the
+// conservative model (the others predict without one: a margin there is an
+// edited file, not a model this program wrote).
+void check_metadata(const ModelInfo& info, const std::string& path) {
+  for (int q = 0; q < kQuantities; ++q) {
+    const std::string name = kQuantityNames[q];
+    if (!(info.target_scale[q] > 0 && std::isfinite(info.target_scale[q])))
+      bad_file(path, "target_scale " + name + ": " + core::format_value(info.target_scale[q]) + ", expected a finite scale > 0");
+    if (!(info.margin[q] >= 0 && std::isfinite(info.margin[q])) ||
+        !(info.margin_scale[q] >= 0 && std::isfinite(info.margin_scale[q])))
+      bad_file(path, "margin, margin_scale " + name + ": expected finite values >= 0, got " +
+                         core::format_value(info.margin[q]) + ", " + core::format_value(info.margin_scale[q]));
+  }
+  if (!(info.alpha >= 0 && std::isfinite(info.alpha)) || !(info.gamma >= 0 && info.gamma <= 50))
+    bad_file(path, "alpha, gamma: " + core::format_value(info.alpha) + ", " + core::format_value(info.gamma) +
+                       ", expected alpha >= 0 and 0 <= gamma <= 50 (training's ranges)");
+  if (info.kind == ModelKind::kXgbConservative) return;
+  bool margin = info.alpha != 0 || info.gamma != 0;
+  for (int q = 0; q < kQuantities; ++q) margin = margin || info.margin[q] != 0 || info.margin_scale[q] != 0;
+  if (margin)
+    bad_file(path, std::string("alpha, gamma, margin, margin_scale: not 0 in a model of kind \"") + to_string(info.kind) +
+                       "\" (only xgb_conservative has them)");
+}
+
 }  // namespace
+
+void check_plausible(const BoundsPredictor& model, const PlausibleLimits& limits, const std::string& file) {
+  const ModelInfo& info = model.info();
+  for (int q = 0; q < kQuantities; ++q)
+    if (info.target_scale[q] > limits.of(q))
+      throw std::runtime_error(file + ": target_scale " + kQuantityNames[q] + ": the largest trained on, " +
+                               limits.over(q, info.target_scale[q]) + ": not a value this robot reaches");
+}
 
 const char* to_string(ModelKind kind) {
   switch (kind) {
@@ -261,9 +307,7 @@ std::unique_ptr<BoundsPredictor> load_predictor(const std::string& path, int exp
     info.gamma = doc.at("gamma").get<double>();
     info.margin = doc.at("margin").get<std::array<double, kQuantities>>();
     info.margin_scale = doc.at("margin_scale").get<std::array<double, kQuantities>>();
-    for (int q = 0; q < kQuantities; ++q)
-      if (!(info.margin[q] >= 0) || !(info.margin_scale[q] >= 0))
-        bad_file(path, "margin, margin_scale: expected >= 0");
+    check_metadata(info, path);
     info.dataset_hash = doc.at("dataset_hash").get<std::string>();
     info.training = doc.value("training", std::string());
     const json& m = doc.at("model");

@@ -709,7 +709,8 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     m.alpha_ = doc.at("alpha").get<double>();
     m.gamma_ = doc.at("gamma").get<double>();
     m.calibrated_ = doc.at("calibrated").get<bool>();
-    if (!(m.alpha_ >= 0 && m.gamma_ >= 0)) throw std::runtime_error(path + ": alpha, gamma: expected >= 0");
+    if (!(m.alpha_ >= 0 && m.gamma_ >= 0 && std::isfinite(m.alpha_) && std::isfinite(m.gamma_)))
+      throw std::runtime_error(path + ": alpha, gamma: expected finite values >= 0");
     m.scale_ = doc.at("scale").get<EnvelopeFeatures>();
     m.factor_ = doc.at("conservative_factor").get<std::array<double, kEnvelopeTargets>>();
     for (double f : m.factor_)
@@ -751,9 +752,10 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
                                  ", expected a finite peak > 0");
     });
     m.file_ = path;
-    if (!(m.bandwidth_ > 0)) throw std::runtime_error(path + ": bandwidth: expected > 0");
-    for (double s : m.scale_)
-      if (!(s > 0)) throw std::runtime_error(path + ": scale: expected positive feature scales");
+    if (!(m.bandwidth_ > 0 && std::isfinite(m.bandwidth_))) throw std::runtime_error(path + ": bandwidth: expected > 0");
+    if (doc.at("targets").get<std::vector<std::string>>() != std::vector<std::string>{"v", "1/a_accel", "1/a_brake", "1/j"})
+      throw std::runtime_error(path + ": targets: not this program's envelope targets");
+    m.check_metadata();
     m.set_smallest_peaks();
     return m;
   } catch (const json::exception& e) {
@@ -761,24 +763,62 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
   }
 }
 
-void EnvelopeModel::check_plausible(const models::AxisData& axis, double accel_cap, double jerk_cap) const {
-  const double per_si = models::kuka_per_si(axis_);
-  const struct { double bound; const char* what; } limit[kEnvelopeTargets] = {
-      {kPlausibleOverRated * axis.rated_velocity * per_si, "rated velocity"},
-      {kPlausibleOverCap * accel_cap * per_si, "acceleration cap"},
-      {kPlausibleOverCap * accel_cap * per_si, "acceleration cap"},
-      {kPlausibleOverCap * jerk_cap * per_si, "jerk cap"}};
-  const std::string unit = models::is_linear(axis_) ? "mm" : "deg";
-  const char* per[kEnvelopeTargets] = {"/s", "/s^2", "/s^2", "/s^3"};
+void EnvelopeModel::check_metadata() const {
+  const auto bad = [this](const std::string& what) { throw std::runtime_error(file_ + ": " + what); };
+  // The training motions' features: recorded poses and payloads.
+  const std::vector<std::string> names = envelope_feature_names(axis_);
+  const double reach = models::is_linear(axis_) ? 4200 : 800;  // the longest motion the ranges allow
+  for (size_t r = 0; r < x_.size(); ++r)
+    for (int f = 0; f < kEnvelopeFeatures; ++f) {
+      const double v = x_[r][f];
+      const int other = f - 3 < axis_ ? f - 3 : f - 2;  // the pose's axes, this one left out
+      const std::string why = f == 0   ? core::out_of_range(v, 0, 1000, "kg")
+                              : f == 1 ? position_out_of_range(axis_, v)
+                              : f == 2 ? core::out_of_range(v, -reach, reach, models::is_linear(axis_) ? "mm" : "deg")
+                                       : position_out_of_range(other, v);
+      if (!why.empty()) bad("x[" + std::to_string(r) + "] " + names[f] + ": " + why);
+    }
+  // The distance scales are what training computes from those motions: an edited
+  // scale moves every prediction's neighbours.
+  for (int f = 0; f < kEnvelopeFeatures; ++f) {
+    double mean = 0, var = 0;
+    for (const auto& x : x_) mean += x[f] / x_.size();
+    for (const auto& x : x_) var += (x[f] - mean) * (x[f] - mean) / x_.size();
+    const double expected = f == 0 ? 1.0 : std::max(1.0, std::sqrt(var));
+    if (!(std::abs(scale_[f] - expected) <= 1e-9 * expected))
+      bad("scale " + names[f] + ": " + core::format_value(scale_[f]) + ", but its motions (x) give " +
+          core::format_value(expected));
+  }
+  for (int t = 0; t < kEnvelopeTargets; ++t) {
+    const std::string peak = kPeakNames[t];
+    if (!calibrated_ && (factor_[t] != 1 || !geometry_steps_[t].empty()))
+      bad("conservative_factor, geometry_steps " + peak + ": an envelope with \"calibrated\": false has factor 1 and "
+          "no steps");
+    // Steps at growing distances, each at most the one before (starting from the
+    // leave-one-out factor): geometry_factor's interpolation assumes it.
+    double d2 = -1, factor = factor_[t];
+    for (const auto& [step_d2, step_factor] : geometry_steps_[t]) {
+      if (!(step_d2 > d2 && step_factor <= factor))
+        bad("geometry_steps " + peak + ": [" + core::format_value(step_d2) + ", " + core::format_value(step_factor) +
+            "]: expected distances that grow and factors that do not, from conservative_factor " +
+            core::format_value(factor_[t]));
+      d2 = step_d2;
+      factor = step_factor;
+    }
+  }
+  for (const MotionDrive& d : drive_)
+    for (double resist : d.resist)
+      if (!std::isfinite(resist) || std::abs(resist) > 1e5) bad("drive: a holding torque " + core::format_value(resist) +
+                                                               " outside [-1e5, 1e5] N m or N");
+}
+
+void EnvelopeModel::check_plausible(const PlausibleLimits& limits) const {
   for_each_peak([&](size_t r, int t, double, double peak) {
-    if (peak > limit[t].bound)
+    const int quantity = t == kPeakVelocity ? 0 : t == kPeakJerk ? 2 : 1;
+    if (peak > limits.of(quantity))
       throw std::runtime_error((file_.empty() ? std::string("envelope of ") + models::axis_name(axis_) : file_) +
                                ": y[" + std::to_string(r) + "] " + kPeakNames[t] + ": the peak " +
-                               core::format_value(peak) + " " + unit + per[t] + " is over " +
-                               core::format_value(limit[t].bound) + ", " +
-                               core::format_value(t == kPeakVelocity ? kPlausibleOverRated : kPlausibleOverCap) +
-                               "x " + models::axis_name(axis_) + "'s " + limit[t].what +
-                               ": not a peak this robot reaches");
+                               limits.over(quantity, peak) + ": not a peak this robot reaches");
   });
 }
 

@@ -34,7 +34,7 @@ LearnedLimiter::LearnedLimiter(const models::RobotDescription& robot, const mode
                                   " was trained with robot model " + envelopes_[axis]->robot().describe() +
                                   ", not with " + id.describe() + "; train it with the one planned with (--robot)");
     if (envelopes_[axis])
-      envelopes_[axis]->check_plausible(robot.axes[axis], robot.drives.accel_cap[axis], robot.drives.jerk_cap[axis]);
+      envelopes_[axis]->check_plausible(plausible_limits(robot, axis));
   }
 }
 

@@ -50,8 +50,7 @@ void check_range(const std::string& path, int line, const std::string& field, do
 }
 
 void check_position(const std::string& path, int line, const std::string& field, int axis, double kuka) {
-  if (models::is_linear(axis)) check_range(path, line, field, kuka, kE1LowMm, kE1HighMm, "mm");
-  else check_range(path, line, field, kuka, -kMaxRotaryDeg, kMaxRotaryDeg, "deg");
+  if (const std::string why = position_out_of_range(axis, kuka); !why.empty()) fail(path, line, field + ": " + why);
 }
 
 void parse_numbers(const std::string& path, int line, const std::string& key, const std::string& text,
@@ -279,6 +278,11 @@ Recording read(const std::string& path, bool header_only) {
 }
 
 }  // namespace
+
+std::string position_out_of_range(int axis, double kuka) {
+  return models::is_linear(axis) ? core::out_of_range(kuka, kE1LowMm, kE1HighMm, "mm")
+                                 : core::out_of_range(kuka, -kMaxRotaryDeg, kMaxRotaryDeg, "deg");
+}
 
 Recording read_recording(const std::string& path) { return read(path, false); }
 

@@ -16,12 +16,15 @@
 #include <utility>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "allocation_counter.hpp"
 #include "twin/limiter/bounds_predictor.hpp"
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/limiter/training.hpp"
+#include "twin/models/robot.hpp"
 
 
 namespace twin::limiter {
@@ -351,6 +354,39 @@ TEST_F(LearningTest, ModelFilesForAnotherAxisOrFeatureListAreRefused) {
   std::string old_format = text;
   old_format.replace(old_format.find("twin-bounds-model 2"), 19, "twin-bounds-model 1");
   refused(old_format, "format");
+  std::string huge_leaf = text;  // past FLT_MAX: read as an infinite float
+  const size_t leaves = huge_leaf.find("\"threshold_or_value\":[") + 22;
+  huge_leaf.replace(leaves, huge_leaf.find_first_of(",]", leaves) - leaves, "1e39");
+  refused(huge_leaf, "threshold_or_value is not a finite float");
+  std::string margin = text;  // a plain xgb model predicts without one
+  margin.replace(margin.find("\"margin\":[0.0") + 10, 3, "0.5");
+  refused(margin, "not 0 in a model of kind \"xgb\"");
+}
+
+// The target scales are the largest |v|, |a|, |j| a model was trained on: past
+// what the robot's drives reach, the file is not one this robot's data made.
+TEST_F(LearningTest, ModelFilesPastTheRobotsRatedValuesAreRefused) {
+  write_grid();
+  const Dataset d = build_dataset(dir_.string(), 0);
+  const std::string path = (dir_ / "linear.json").string();
+  save_predictor(path, *train_predictor(ModelKind::kLinear, d, d.rows(false), small_training()));
+  // The synthetic motions are faster than A1's rated velocity: a robot twice as fast.
+  const auto model = load_predictor(path, 0);
+  const std::array<double, kQuantities>& scale = model->info().target_scale;
+  PlausibleLimits limits = plausible_limits(models::load_default_robot(), 0);
+  limits.velocity = 2 * scale[0], limits.acceleration = 2 * scale[1], limits.jerk = 2 * scale[2];
+  EXPECT_NO_THROW(check_plausible(*model, limits, path));
+  std::ifstream in(path);
+  nlohmann::json doc = nlohmann::json::parse(in);
+  doc["target_scale"][1] = 3 * limits.acceleration;
+  std::ofstream(path, std::ios::trunc) << doc.dump();
+  try {
+    check_plausible(*load_predictor(path, 0), limits, path);
+    ADD_FAILURE() << "expected a refusal";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": target_scale a: the largest trained on, "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("2x A1's acceleration cap"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(LearningTest, AlphaZeroIsThePlainFitAndAlphaMakesPredictionsConservative) {

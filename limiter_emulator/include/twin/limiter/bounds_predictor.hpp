@@ -24,6 +24,7 @@
 
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/limiter.hpp"
+#include "twin/limiter/plausible.hpp"
 
 namespace twin::limiter {
 
@@ -123,8 +124,14 @@ std::unique_ptr<BoundsPredictor> make_forest_predictor(ModelInfo info, const Lin
 void save_predictor(const std::string& path, const BoundsPredictor& predictor);
 // Throws std::runtime_error naming the file for a malformed file, a model of
 // another axis than `expected_axis` (-1 = any) or with another feature list than
-// the dataset's for that axis.
+// the dataset's for that axis, for a value that is not finite, and for fields that
+// disagree with each other or the model's kind (a margin on a model without one).
 std::unique_ptr<BoundsPredictor> load_predictor(const std::string& path, int expected_axis = -1);
+
+// Throws std::runtime_error("<file>: target_scale <q>: ...") for a model whose
+// target scales (the largest |v|, |a|, |j| of its training rows, payload-
+// transformed: at most the recorded peaks) no drive of this robot reaches.
+void check_plausible(const BoundsPredictor& model, const PlausibleLimits& limits, const std::string& file);
 
 // A model folder holds DIR/<kind>/<AXIS>.json, e.g. models/xgb/A1.json.
 std::string model_path(const std::string& dir, ModelKind kind, int axis);

@@ -76,6 +76,7 @@
 
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/limiter.hpp"
+#include "twin/limiter/plausible.hpp"
 
 namespace twin::limiter {
 
@@ -163,15 +164,9 @@ class EnvelopeModel {
   // Every peak must be finite and > 0 (or null: not learned).
   static EnvelopeModel load(const std::string& path, int expected_axis = -1);
   void save(const std::string& path) const;
-  // Throws std::runtime_error("<file>: y[<motion>] <peak>: <value> ...") for a
-  // recorded peak no drive of this robot reaches: a velocity over kPlausibleOverRated
-  // times the axis's rated one, an acceleration or jerk over kPlausibleOverCap times
-  // the drive's cap (KUKA units). What a learned file holds was measured under those,
-  // so a peak beyond them is an edited or corrupt file, and a planner trusting it
-  // would drive past the true limit until the monitor stops it.
-  static constexpr double kPlausibleOverRated = 1.1;
-  static constexpr double kPlausibleOverCap = 2.0;
-  void check_plausible(const models::AxisData& axis, double accel_cap, double jerk_cap) const;
+  // Throws std::runtime_error("<file>: y[<motion>] <peak>: the peak <value> ...")
+  // for a recorded peak no drive of this robot reaches (plausible.hpp).
+  void check_plausible(const PlausibleLimits& limits) const;
   const std::string& file() const { return file_; }  // as loaded; "" when trained
 
   // The limits that hold over the whole motion, or with `progress` (0 = start,
@@ -271,6 +266,10 @@ class EnvelopeModel {
   std::array<double, kEnvelopeTargets> credit_{{1, 1, 1, 1}};
   Envelope smallest_;  // from y_ and drive_ (set_smallest_peaks)
   void set_smallest_peaks();
+  // At load: the fields agree with each other (the training motions' features in
+  // the recording ranges, the scales the motions give, the calibration's factors
+  // ordered and consistent with "calibrated"). Throws naming the file and key.
+  void check_metadata() const;
   std::vector<std::array<double, kEnvelopeTargets>> y_;
 };
 

@@ -67,6 +67,10 @@ void write_recording(const std::string& path, const Recording& recording);
 // or the wrong sample time). CRLF line ends are read as LF; a line of over 64 KiB
 // is refused without reading the rest of the file.
 Recording read_recording(const std::string& path);
+// "" for a position (KUKA units) inside the range read_recording takes for `axis`,
+// else what is wrong with it ("500 is outside [-400, 400] deg"): the same ranges
+// for every file that holds recorded poses.
+std::string position_out_of_range(int axis, double kuka);
 // The header alone (checked as read_recording checks it): what a cache compares.
 RecordingMeta read_recording_meta(const std::string& path);
 
