@@ -228,6 +228,7 @@ nlohmann::json to_json(const ServeSummary& s) {
           {"robot_overruns", s.robot_overruns},
           {"robot_worst_overrun_us", s.robot_worst_overrun_us},
           {"ignored_datagrams", s.ignored_datagrams},
+          {"receive_buffer_bytes", s.receive_buffer_bytes},
           {"undeclared_values", s.undeclared_values},
           {"refused_answers", s.refused_answers},
           {"never_received", s.never_received},
@@ -362,6 +363,7 @@ ServeSummary run_serve(const ServeOptions& options) {
   }
   log.close();
   s.cycles = fake.cycles();
+  s.receive_buffer_bytes = socket.receive_buffer_bytes();
   s.late_packets = fake.late_packets();
   s.undeclared_values = fake.undeclared_values();
   s.refused_answers = fake.refused_answers();

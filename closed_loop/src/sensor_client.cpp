@@ -423,6 +423,7 @@ DriveSummary DriveSession::summary() const {
   s.cycles = cycles_;
   s.late_packets = robot_late_;
   s.ignored = lock_.counts();
+  s.receive_buffer_bytes = socket_->receive_buffer_bytes();
   s.undeclared_values = client_->undeclared_values();
   s.never_received = client_->never_received();
   s.unfilled_receive = client_->unfilled_receive();
@@ -577,6 +578,7 @@ nlohmann::json base_json(const DriveSummary& s) {
           {"cycles", s.cycles},
           {"late_packets", s.late_packets},
           {"ignored_datagrams", ignored.ignored()},
+          {"receive_buffer_bytes", s.receive_buffer_bytes},
           {"ignored",
            {{"other_sender", ignored.other_sender},
             {"stale_ipoc", ignored.stale_ipoc},

@@ -135,6 +135,7 @@ struct ServeSummary {
   int robot_overruns = 0;
   double robot_worst_overrun_us = 0;
   int ignored_datagrams = 0;  // from addresses other than the sensor's
+  int receive_buffer_bytes = 0;  // the socket's, as the kernel granted it (UdpSocket)
   int undeclared_values = 0, refused_answers = 0;          // FakeRobot's counts
   std::vector<std::string> never_received, unfilled_send;  // declared, never filled
   std::vector<std::string> stop_reasons;

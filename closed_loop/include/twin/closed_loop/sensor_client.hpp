@@ -182,6 +182,7 @@ struct DriveSummary {
   models::JointVector final_position{}, start{};  // SI
   int cycles = 0, late_packets = 0;  // late packets: the robot's own count (Delay)
   rsi::RobotLock::Counts ignored;
+  int receive_buffer_bytes = 0;  // the socket's, as the kernel granted it (UdpSocket)
   int undeclared_values = 0;                               // SensorClient's count
   std::vector<std::string> never_received, unfilled_receive;  // declared, never filled
   Percentiles cycle_us, jitter_us;
