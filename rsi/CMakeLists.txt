@@ -65,4 +65,8 @@ endif()
 
 twin_add_test(robot_lock_test tests/robot_lock_test.cpp)
 target_link_libraries(robot_lock_test PRIVATE twin_rsi)
+
+# The loopback tests' third sender at a rate it measures (tests/rsi_loopback_test.sh).
+add_executable(udp_flood tests/udp_flood.cpp)
+target_link_libraries(udp_flood PRIVATE twin_rsi)
 endif()

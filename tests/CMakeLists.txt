@@ -47,9 +47,9 @@ set_tests_properties(tune_slurm_test PROPERTIES SKIP_RETURN_CODE 77)
 
 # The RSI endpoints over loopback, one test per section of the script.
 foreach(section lockstep timeout axiscorr axiscorrmon limiter-violation restart wrong-ipoc junk oversized third flood
-    dead-robot empty program log-full silent)
+    flood20k dead-robot empty program log-full silent)
   add_test(NAME rsi_loopback.${section} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi_loopback_test.sh
-    $<TARGET_FILE:twin> ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml ${section})
+    $<TARGET_FILE:twin> ${PROJECT_SOURCE_DIR}/rsi/config/rsi_ethernet.xml ${section} $<TARGET_FILE:udp_flood>)
   set_tests_properties(rsi_loopback.${section} PROPERTIES FIXTURES_REQUIRED models)
 endforeach()
 

@@ -7,6 +7,7 @@ set -u
 twin="$1"
 config="$2"
 section="$3"
+flood="${4:-}"  # udp_flood, the test-only sender at a measured rate (rsi/tests)
 dir="$(mktemp -d)"
 trap 'rm -rf "$dir"' EXIT
 source "$(dirname "$0")/support/check.sh"
@@ -202,6 +203,23 @@ PY
   echo $pid
 }
 
+# After a flooded run with drive locked onto serve at 127.0.0.1:ROBOT_PORT: the
+# motion twin plan gives, to the last digit, and the forgeries counted.
+check_as_planned() {  # check_as_planned LABEL ROBOT_PORT
+check "$1: the client reached the target" test "$(field "$dir/drive.json" reached)" = True
+check "$1: no late packet, no stop" bash -c "test $(field "$dir/serve.json" late_packets) = 0 && test $(field "$dir/serve.json" stops) = 0"
+check "$1: the same final state as twin plan, to the last digit" python3 -c "
+import json
+a = json.load(open('$dir/serve.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
+c = json.load(open('$dir/drive.json'))['final_position']
+assert a == b, (a, b)
+assert all(abs(c[k] - b[k]) < 1e-5 for k in b), (c, b)  # the robot's own report (six decimals on the wire)"
+check "$1: the forgeries counted and ignored" python3 -c "
+import json; d = json.load(open('$dir/drive.json')); i = d['ignored']
+assert d['robot'] == '127.0.0.1:$2', d['robot']
+assert i['not_allowed'] + i['other_sender'] > 500 and d['ignored_datagrams'] == sum(i.values()), d"
+}
+
 section_flood() {
 # drive locks onto its robot (serve's fixed address): forged <Rob>s and junk,
 # flooding from before the robot starts, never step the plan. The motion is the
@@ -219,18 +237,7 @@ sleep 0.5
 wait "$client"
 kill "$pid" 2> /dev/null
 wait "$pid" 2> /dev/null
-check "flood: the client reached the target" test "$(field "$dir/drive.json" reached)" = True
-check "flood: no late packet, no stop" bash -c "test $(field "$dir/serve.json" late_packets) = 0 && test $(field "$dir/serve.json" stops) = 0"
-check "flood: the same final state as twin plan, to the last digit" python3 -c "
-import json
-a = json.load(open('$dir/serve.json'))['final_position']; b = json.load(open('$dir/plan.json'))['final_position']
-c = json.load(open('$dir/drive.json'))['final_position']
-assert a == b, (a, b)
-assert all(abs(c[k] - b[k]) < 1e-5 for k in b), (c, b)  # the robot's own report (six decimals on the wire)"
-check "flood: the forgeries counted and ignored" python3 -c "
-import json; d = json.load(open('$dir/drive.json')); i = d['ignored']
-assert d['robot'] == '127.0.0.1:$robot_port', d['robot']
-assert i['not_allowed'] + i['other_sender'] > 500 and d['ignored_datagrams'] == sum(i.values()), d"
+check_as_planned flood "$robot_port"
 
 # Without --robot, the first <Rob> in the motion's pose is the robot: forgeries
 # in other poses and junk, from before the robot starts, are ignored.
@@ -265,6 +272,51 @@ a = json.load(open('$dir/serve2.json'))['final_position']; b = json.load(open('$
 assert a == b, (a, b)"
 check "flood, first in pose: forgeries counted" python3 -c "
 import json; i = json.load(open('$dir/drive2.json'))['ignored']; print(i); assert i['not_in_pose'] > 100 and i['other_sender'] > 100, i"
+}
+
+# The kernel's count of UDP datagrams dropped from full receive buffers, machine
+# wide (other processes' too): reported, not asserted on. Empty if unreadable.
+rcvbuf_errors() {
+  awk '/^Udp:/ { if (!n++) { for (i = 1; i <= NF; i++) if ($i == "RcvbufErrors") c = i } else if (c) print $c }' \
+    /proc/net/snmp 2> /dev/null
+}
+
+section_flood20k() {
+# Both endpoints flooded at 20,000 datagrams a second each (forged <Rob>s and
+# <Sen>s, junk; udp_flood) from before either binds until the motion ends, in
+# lock-step: the robot's own answer is never lost in a full receive buffer (a
+# flood fills the kernel's default one in about 10 ms while serve loads its models).
+test -x "$flood" || { echo "flood20k: needs udp_flood as the 4th argument" >&2; exit 2; }
+"$twin" plan "${seeded[@]}" --bounds oracle --json > "$dir/plan.json"
+local p=$((port + 12)) robot_port=$((port + 13)) before after t0
+before=$(rcvbuf_errors)
+"$flood" --to "127.0.0.1:$p" --to "127.0.0.1:$robot_port" --rate 20000 --seed 5 --seconds 120 \
+  --ready "$dir/flood.ready" > "$dir/flood.json" &
+local flooder=$!
+for _ in $(seq 400); do [ -e "$dir/flood.ready" ] && break; sleep 0.05; done
+t0=$(date +%s.%N)
+"$twin" drive --config "$config" --listen "127.0.0.1:$p" "${motion[@]}" --bounds oracle \
+  --robot "127.0.0.1:$robot_port" --json > "$dir/drive.json" &
+client=$!
+bound "$p"
+sleep 0.5
+"$twin" serve --config "$config" --sensor "127.0.0.1:$p" --bind "127.0.0.1:$robot_port" "${seeded[@]}" --lockstep \
+  --json > "$dir/serve.json"
+wait "$client"
+kill -TERM "$flooder"
+wait "$flooder"
+after=$(rcvbuf_errors)
+python3 -c "
+import json; f = json.load(open('$dir/flood.json')); s = json.load(open('$dir/serve.json')); d = json.load(open('$dir/drive.json'))
+print('flood20k: %.1f s from drive start to its end; flood %s; serve %d cycles, %d ignored, buffer %d B; drive %d ignored, buffer %d B'
+      % ($(date +%s.%N) - $t0, ', '.join('%d/s to %s' % (t['rate'], t['to']) for t in f['targets']), s['cycles'],
+         s['ignored_datagrams'], s['receive_buffer_bytes'], d['ignored_datagrams'], d['receive_buffer_bytes']))"
+[ -n "$before" ] && [ -n "$after" ] && echo "flood20k: Udp RcvbufErrors grew by $((after - before)) (machine wide)"
+check "flood20k: the flood held at least 15,000 datagrams a second to each endpoint" python3 -c "
+import json; t = json.load(open('$dir/flood.json'))['targets']; assert len(t) == 2 and all(x['rate'] >= 15000 for x in t), t"
+check_as_planned flood20k "$robot_port"
+check "flood20k: serve counted the flood it ignored" python3 -c "
+import json; s = json.load(open('$dir/serve.json')); assert s['ignored_datagrams'] > 2000, s['ignored_datagrams']"
 }
 
 section_dead_robot() {
