@@ -15,7 +15,9 @@ add_library(twin_rsi
   ${CMAKE_CURRENT_BINARY_DIR}/example_config.cpp)
 target_include_directories(twin_rsi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2)
+# twin_core is header-only and needed at build time only, so the installed
+# message layer still needs tinyxml2 alone.
+target_link_libraries(twin_rsi PRIVATE tinyxml2::tinyxml2 $<BUILD_INTERFACE:twin_core>)
 # Installed as kr210_twin::rsi_message (needs tinyxml2 only); kr210_twin::rsi adds
 # the sensor client (closed_loop/CMakeLists.txt).
 twin_install(twin_rsi rsi_message rsi_message)
@@ -54,7 +56,7 @@ if(KR210_TWIN_SANITIZED_FUZZ AND TWIN_HAVE_SANITIZERS)
   target_include_directories(rsi_fuzz_sanitized PRIVATE include)
   target_compile_options(rsi_fuzz_sanitized PRIVATE ${TWIN_SANITIZE} -fno-omit-frame-pointer -g -O1)
   target_link_options(rsi_fuzz_sanitized PRIVATE ${TWIN_SANITIZE})
-  target_link_libraries(rsi_fuzz_sanitized PRIVATE tinyxml2::tinyxml2 GTest::gtest_main)
+  target_link_libraries(rsi_fuzz_sanitized PRIVATE tinyxml2::tinyxml2 twin_core GTest::gtest_main)
   target_compile_definitions(rsi_fuzz_sanitized PRIVATE TWIN_RSI_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   add_test(NAME rsi_fuzz_sanitized COMMAND rsi_fuzz_sanitized)
   set_tests_properties(rsi_fuzz_sanitized PROPERTIES TIMEOUT 600

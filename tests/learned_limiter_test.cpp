@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "twin/closed_loop/closed_loop.hpp"
+#include "twin/core/checked_input.hpp"
 #include "twin/closed_loop/model_store.hpp"
 #include "mujoco_test_env.hpp"
 #include "twin/limiter/envelope.hpp"
@@ -313,7 +314,7 @@ TEST_F(LearnedLimiter, OnTheNominalCellNoInertiaOffsetIsLearned) {
 std::string write_heavier_arm_urdf(const fs::path& dir) {
   fs::create_directories(dir);
   fs::copy(fs::path(models::models_dir()) / "assets", dir / "assets", fs::copy_options::recursive | fs::copy_options::skip_existing);
-  std::string text = models::read_text_file(models::default_urdf_path());
+  std::string text = core::read_file(models::default_urdf_path(), core::kMaxConfigBytes, "URDF file");
   const std::string from = "<mass value=\"232\"/>";
   const size_t at = text.find(from);
   EXPECT_NE(at, std::string::npos);

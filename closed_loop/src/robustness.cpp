@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/dataset.hpp"
 #include "twin/limiter/envelope.hpp"
 #include "twin/limiter/recording.hpp"
@@ -49,13 +50,7 @@ std::string cell_dir(const std::string& out, int index) {
   return (fs::path(out) / name).string();
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const std::string& path) { return core::read_file(path, core::kMaxModelBytes, "campaign result file"); }
 
 nlohmann::json stats_json(const CampaignStats& s) {
   return {{"runs", s.runs},

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "loop_internals.hpp"
+#include "twin/core/checked_input.hpp"
 #include "twin/closed_loop/model_store.hpp"
 #include "twin/closed_loop/run_report.hpp"
 #include "twin/planner/target_follower.hpp"
@@ -60,7 +61,7 @@ void take_moving_target(app::ClosedLoopSpec* spec) {
 planner::TargetStream read_target_stream(const models::RobotDescription& robot, const std::string& path) {
   JointVector lower, upper;
   for (int i = 0; i < kAxes; ++i) lower[i] = robot.axes[i].lower, upper[i] = robot.axes[i].upper;
-  return planner::parse_target_stream(models::read_text_file(path), path, lower, upper);
+  return planner::parse_target_stream(core::read_file(path, core::kMaxConfigBytes, "target stream"), path, lower, upper);
 }
 
 app::PlannedMotion stream_motion(const models::RobotDescription& robot, app::ClosedLoopSpec* spec,

@@ -12,6 +12,7 @@
 
 #include "twin/closed_loop/campaign.hpp"
 #include "twin/closed_loop/model_store.hpp"
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/recording.hpp"
 #include "twin/plots/plots.hpp"
 #include "twin/sim/experiment.hpp"
@@ -97,11 +98,11 @@ void write_manifest(const std::string& out, const Sweep& sweep, int shard, int s
 // The sweep of a folder's tune.json, checked against its own key; *key is the key.
 Sweep read_manifest(const std::string& dir, std::string* key) {
   const std::string path = dir + "/tune.json";
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open (not a twin tune output folder)");
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": cannot open (not a twin tune output folder)");
+  const std::string text = core::read_file(path, core::kMaxConfigBytes, "tune.json");
   Sweep sweep;
   try {
-    const nlohmann::json m = nlohmann::json::parse(in);
+    const nlohmann::json m = nlohmann::json::parse(text);
     *key = m.value("key", std::string());
     for (const auto& p : m.at("pairs")) sweep.pairs.push_back({p.at(0).get<double>(), p.at(1).get<double>()});
     for (const auto& x : m.at("motions"))
@@ -213,13 +214,13 @@ std::vector<TuneRow> read_tune_rows(const std::string& path, bool comment_first)
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::vector<TuneRow> rows;
   std::string line;
-  int number_of_line = 0;
-  if (comment_first) std::getline(in, line), ++number_of_line;
-  if (!std::getline(in, line) || line + "\n" != kRowHeader)
-    throw std::runtime_error(path + ":" + std::to_string(number_of_line + 1) + ": expected the header " +
+  long number_of_line = 0;
+  if (comment_first) core::read_line(in, line, path, ++number_of_line);
+  if (!core::read_line(in, line, path, ++number_of_line) || line + "\n" != kRowHeader)
+    throw std::runtime_error(path + ":" + std::to_string(number_of_line) + ": expected the header " +
                              std::string(kRowHeader, std::strlen(kRowHeader) - 1));
-  ++number_of_line;
-  while (std::getline(in, line)) rows.push_back(parse_row(line, path + ":" + std::to_string(++number_of_line)));
+  while (core::read_line(in, line, path, ++number_of_line))
+    rows.push_back(parse_row(line, path + ":" + std::to_string(number_of_line)));
   return rows;
 }
 
@@ -357,7 +358,7 @@ struct ShardRun {
 std::vector<TuneRow> cached_pair(const ShardRun& s, const std::string& cache, size_t count) {
   std::ifstream cached(cache);
   std::string line;
-  if (!cached || !std::getline(cached, line) || line + "\n" != s.first_line) return {};
+  if (!cached || !core::read_line(cached, line, cache, 1) || line + "\n" != s.first_line) return {};
   std::vector<TuneRow> back = read_tune_rows(cache, true);
   return back.size() == count ? back : std::vector<TuneRow>();
 }

@@ -1,6 +1,7 @@
 #include "twin/limiter/bounds_predictor.hpp"
 
 #include "finite_json.hpp"
+#include "twin/core/checked_input.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -231,11 +232,10 @@ void save_predictor(const std::string& path, const BoundsPredictor& predictor) {
 }
 
 std::unique_ptr<BoundsPredictor> load_predictor(const std::string& path, int expected_axis) {
-  std::ifstream in(path);
-  if (!in) bad_file(path, "cannot open");
+  const std::string text = core::read_file(path, core::kMaxModelBytes, "model file");
   json doc;
   try {
-    doc = json::parse(in);
+    doc = json::parse(text);
   } catch (const json::exception& e) {
     bad_file(path, std::string("not JSON: ") + e.what());
   }

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "twin/limiter/recording.hpp"
+#include "twin/core/checked_input.hpp"
 
 namespace twin::limiter {
 namespace fs = std::filesystem;
@@ -18,13 +19,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kRatedPayloadKg = 210;
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 std::vector<double> column(const Recording& r, int axis) {
   std::vector<double> out(r.position_kuka.size());
@@ -275,7 +269,7 @@ Dataset build_dataset(const std::vector<std::string>& dirs, int axis, const Data
     for (const std::string& file : files) {
       const Recording r = read_recording(file);
       check_recording(r, file, axis, options);
-      key << '\n' << fs::path(file).filename().string() << ' ' << models::hash_text(read_bytes(file));
+      key << '\n' << fs::path(file).filename().string() << ' ' << models::hash_text(core::read_file(file, core::kMaxRecordingBytes, "recording"));
       add_motions(&d, r, file, &dynamics);
     }
   }

@@ -687,10 +687,9 @@ void EnvelopeModel::save(const std::string& path) const {
 }
 
 EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+  const std::string text = core::read_file(path, core::kMaxModelBytes, "envelope file");
   try {
-    const json doc = json::parse(in);
+    const json doc = json::parse(text);
     if (doc.value("format", std::string()) != kFormat)
       throw std::runtime_error(path + ": expected \"format\": \"" + kFormat + "\"");
     EnvelopeModel m;

@@ -5,9 +5,9 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
+
+#include "twin/core/checked_input.hpp"
 
 namespace twin::models {
 namespace {
@@ -97,14 +97,8 @@ LoadData parse_load_data(const std::string& text, const std::string& label) {
   return l;
 }
 
-LoadData read_load_data(const std::string& path) { return parse_load_data(read_text_file(path), path); }
-
-std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot open");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+LoadData read_load_data(const std::string& path) {
+  return parse_load_data(core::read_file(path, core::kMaxConfigBytes, "tool file"), path);
 }
 
 Payload payload_of(const LoadData& l) {

@@ -1,16 +1,13 @@
 // URDF loading and validation, the shipped models folder, text hashing.
 #include <algorithm>
-#include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <set>
-#include <sstream>
 #include <string>
 
 #include <console_bridge/console.h>
@@ -18,6 +15,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "twin/models/robot.hpp"
+#include "twin/core/checked_input.hpp"
 #include "models_location.hpp"
 #include "urdf_util.hpp"
 
@@ -168,15 +166,8 @@ RobotDescription load_robot(const std::string& urdf_path) {
     return std::runtime_error(p + ": " + what);
   };
 
-  std::error_code ec;
-  if (fs::is_directory(p, ec)) throw fail("is a directory, not a URDF file");
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw fail(std::string("cannot open file (") + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw fail("cannot read file");
   RobotDescription robot;
-  robot.urdf_text = ss.str();
+  robot.urdf_text = core::read_file(p, core::kMaxConfigBytes, "URDF file");
   robot.urdf_path = p;
   if (robot.urdf_text.empty()) throw fail("file is empty");
 

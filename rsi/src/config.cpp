@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "twin/core/checked_input.hpp"
+
 namespace twin::rsi {
 namespace {
 
@@ -206,11 +208,7 @@ RsiConfig parse_config(const std::string& text, const std::string& label) {
 }
 
 RsiConfig read_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_config(text.str(), path);
+  return parse_config(core::read_file(path, core::kMaxConfigBytes, "RSI config file"), path);
 }
 
 RsiConfig read_config_or_example(const std::string& path) {

@@ -1,24 +1,19 @@
 #include "twin/sim/cell.hpp"
 
+#include "twin/core/checked_input.hpp"
+
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <stdexcept>
-#include <system_error>
 
 namespace twin::sim {
 namespace {
 
 using nlohmann::json;
-
-// A cell file is a few kB; anything this large is the wrong file, and reading it
-// whole would only delay the error.
-constexpr std::size_t kMaxFileBytes = std::size_t{1} << 20;
 
 // Echoed values are cut so that a misplaced array or object keeps the message short.
 constexpr std::size_t kMaxEchoChars = 40;
@@ -421,23 +416,7 @@ Cell parse_cell(const std::string& json_text, const std::string& label) {
 }
 
 Cell read_cell(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    throw std::runtime_error(path + ": cannot open (" +
-                             std::error_code(errno, std::generic_category()).message() + ")");
-  }
-  // Read at most one byte past the limit: the size of a pipe or device is unknown
-  // beforehand.
-  std::string text(kMaxFileBytes + 1, '\0');
-  file.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (file.bad()) {
-    throw std::runtime_error(path + ": cannot read (" +
-                             std::error_code(errno, std::generic_category()).message() + ")");
-  }
-  text.resize(static_cast<std::size_t>(file.gcount()));
-  if (text.size() > kMaxFileBytes)
-    throw std::runtime_error(path + ": larger than 1 MiB, not a cell file");
-  return parse_cell(text, path);
+  return parse_cell(core::read_file(path, core::kMaxConfigBytes, "cell file"), path);
 }
 
 std::string write_cell(const Cell& cell) {

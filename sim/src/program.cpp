@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/sim/experiment.hpp"
 #include "twin/sim/kr_c4.hpp"
 
@@ -123,7 +124,7 @@ MotionProgram parse_program(const std::string& text, const std::string& label, c
 }
 
 MotionProgram read_program(const std::string& path, const models::RobotDescription& robot) {
-  return parse_program(models::read_text_file(path), path, robot);
+  return parse_program(core::read_file(path, core::kMaxConfigBytes, "program file"), path, robot);
 }
 
 ProgramRun run_program(const models::RobotDescription& robot, const MotionProgram& p, const TruthSpec& truth_spec,

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/sim/cell.hpp"
 
 namespace twin::sim {
@@ -417,18 +418,18 @@ TEST(Cell, BadContentInAFileNamesThePath) {
   }
 }
 
-TEST(Cell, RefusesAFileOver1MiB) {
+TEST(Cell, RefusesAFileOverTheConfigCap) {
   TempFile file;
   // Valid JSON all the same: the size alone refuses it.
-  const std::string& path = file.write("{}" + std::string(std::size_t{1} << 20, ' '));
+  const std::string& path = file.write("{}" + std::string(core::kMaxConfigBytes, ' '));
   try {
     read_cell(path);
     FAIL() << "accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("1 MiB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("4 MiB"), std::string::npos) << e.what();
   }
-  EXPECT_NO_THROW(read_cell(file.write("{}" + std::string((std::size_t{1} << 20) - 2, ' '))));
+  EXPECT_NO_THROW(read_cell(file.write("{}" + std::string(core::kMaxConfigBytes - 2, ' '))));
 }
 
 TEST(Cell, RefusesAFileItCannotRead) {

@@ -6,8 +6,12 @@
 // "line" of a gigabyte without a newline would otherwise be read whole first.
 #pragma once
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <istream>
 #include <stdexcept>
 #include <string>
@@ -56,6 +60,44 @@ inline std::string out_of_range(double v, double lo, double hi, const std::strin
   if (v >= lo && v <= hi) return "";
   return (std::isfinite(v) ? format_value(v) : format_value(v) + " (not a finite number)") + " is outside [" +
          format_value(lo) + ", " + format_value(hi) + "]" + (unit.empty() ? "" : " " + unit);
+}
+
+// Caps for a file read whole, by kind. Each is far above any file of that kind the
+// project writes or ships, so a file past it is the wrong file, and refusing it by
+// its size keeps a 1 GB file from taking gigabytes of memory before its error.
+constexpr std::size_t kMiB = std::size_t{1} << 20;
+// Configs, the URDF, cell, tool, program and target-stream files, tune.json: the
+// shipped ones are a few kB (the URDF 7.5 kB).
+constexpr std::size_t kMaxConfigBytes = 4 * kMiB;
+// Learned model and envelope files and a campaign's result files: the biggest
+// that `twin train` writes on the thesis's grid is 3.3 MB (an XGBoost model).
+constexpr std::size_t kMaxModelBytes = 64 * kMiB;
+// Recordings hashed whole: a grid recording is 0.2 MB, an hour of RSI cycles
+// (12 ms) about 40 MB.
+constexpr std::size_t kMaxRecordingBytes = 256 * kMiB;
+
+// The whole file at `path`, `what` naming its kind for the messages ("cell
+// file"). Throws std::runtime_error, one line naming the file: "<path>: cannot
+// open file (...)", "<path>: is a directory, not a <what>", "<path>: cannot read
+// (...)", or "<path>: larger than <cap> MiB: not a <what>", the last before
+// reading a regular file and, for a pipe, after at most the cap and one chunk.
+inline std::string read_file(const std::string& path, std::size_t max_bytes, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(path + ": is a directory, not a " + what);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open file (" + std::strerror(errno) + ")");
+  const std::runtime_error too_big(path + ": larger than " + std::to_string(max_bytes / kMiB) + " MiB: not a " + what);
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_bytes) throw too_big;
+  std::string text;
+  char chunk[64 * 1024];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (text.size() + got > max_bytes) throw too_big;
+    text.append(chunk, got);
+  }
+  if (in.bad()) throw std::runtime_error(path + ": cannot read (" + std::strerror(errno) + ")");
+  return text;
 }
 
 }  // namespace twin::core

@@ -160,8 +160,5 @@ void set_mujoco_warning_sink(void (*sink)(const char*));
 
 // FNV-1a 64-bit of a text, as 16 hex digits (model and dataset hashes).
 std::string hash_text(const std::string& text);
-// A whole file as text, for the readers of the user's files (tool, program).
-// Throws std::invalid_argument("<path>: cannot open").
-std::string read_text_file(const std::string& path);
 
 }  // namespace twin::models
