@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "gnuplot.hpp"
+#include "twin/core/checked_input.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/plots/plots.hpp"
 #include "twin/sim/experiment.hpp"
@@ -82,8 +83,7 @@ CsvInfo check_csv(const std::string& path, const Kind& kind) {
   std::vector<std::string> header;
   std::vector<int> index;  // of each required column in the header
   std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  for (long number = 1; core::read_line(in, line, path, number); ++number) {
     if (line.empty()) continue;
     if (line[0] == '#') {
       const size_t colon = line.find(':');

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/rsi/message.hpp"
 
 namespace twin::rsi {
@@ -45,9 +46,8 @@ std::vector<Sample> read_log(const std::string& path) {
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::vector<Sample> samples;
   std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
+  long n = 0;
+  while (core::read_line(in, line, path, ++n)) {
     std::istringstream fields(line);
     std::string time, direction;
     if (!(fields >> time >> direction)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected \"<time> <direction> <message>\"");
