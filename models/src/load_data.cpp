@@ -25,6 +25,19 @@ constexpr double kA5Torque = 1398, kA6Torque = 782;  // N m, the URDF's efforts
 
 const char* const kKeys[] = {"mass", "x", "y", "z", "a", "b", "c", "jx", "jy", "jz"};
 
+// The ranges of load data (load_data.hpp): the rated payload; a centre of mass
+// within 2 m of the flange (the load diagram binds far closer for any real mass,
+// but not for a massless tool); an angle within a turn either way; a moment
+// within what 210 kg can have 2 m from its centre (840 kg m^2).
+struct FieldRange {
+  double lo, hi;
+  const char* unit;
+};
+constexpr FieldRange kRanges[] = {{0, kRatedMass, "kg (the rated payload)"},
+                                  {-2000, 2000, "mm"}, {-2000, 2000, "mm"}, {-2000, 2000, "mm"},
+                                  {-360, 360, "deg"}, {-360, 360, "deg"}, {-360, 360, "deg"},
+                                  {0, 1000, "kg m^2"}, {0, 1000, "kg m^2"}, {0, 1000, "kg m^2"}};
+
 std::string format(const char* fmt, double a, double b = 0, double c = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, fmt, a, b, c);
@@ -48,11 +61,12 @@ double max_flange_axis_distance(double mass_kg) {
 }
 
 std::string check_load_data(const LoadData& l) {
-  if (!(l.mass >= 0 && l.mass <= kRatedMass)) return format("mass: expected 0..210 kg (the rated payload), got %g", l.mass);
+  const double values[] = {l.mass, l.x, l.y, l.z, l.a, l.b, l.c, l.jx, l.jy, l.jz};
+  for (int k = 0; k < 10; ++k)
+    if (const std::string why = core::out_of_range(values[k], kRanges[k].lo, kRanges[k].hi, kRanges[k].unit); !why.empty())
+      return std::string(kKeys[k]) + ": " + why;
   const double j[3] = {l.jx, l.jy, l.jz};
   const char* names[3] = {"jx", "jy", "jz"};
-  for (int k = 0; k < 3; ++k)
-    if (!(j[k] >= 0)) return std::string(names[k]) + format(": expected >= 0 kg m^2, got %g", j[k]);
   for (int k = 0; k < 3; ++k)
     if (j[k] > j[(k + 1) % 3] + j[(k + 2) % 3] + 1e-9)
       return std::string(names[k]) + format(": %g kg m^2 exceeds the other two moments' sum (%g): no rigid body has it",

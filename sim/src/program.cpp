@@ -96,7 +96,7 @@ MotionProgram parse_program(const std::string& text, const std::string& label, c
     try {
       models::barbell_payload(p.payload_kg);
     } catch (const std::invalid_argument& e) {
-      fail(label, "payload", e.what());
+      throw std::invalid_argument(label + ": " + e.what());  // it names the payload
     }
   }
   if (!j.contains("steps") || !j["steps"].is_array() || j["steps"].empty())
@@ -111,11 +111,11 @@ MotionProgram parse_program(const std::string& text, const std::string& label, c
     if (!s.contains("target")) fail(label, field + ".target", "missing");
     read_axes(s["target"], label, field + ".target", robot, &step.target_kuka, &step.named);
     if (s.contains("speed")) step.speed_percent = number(s["speed"], label, field + ".speed");
-    if (!(step.speed_percent > 0 && step.speed_percent <= 100))
-      fail(label, field + ".speed", "expected 0 < % <= 100, got " + std::to_string(step.speed_percent));
+    if (const std::string why = core::out_of_range(step.speed_percent, 1, 100, "%"); !why.empty())
+      fail(label, field + ".speed", why);
     if (s.contains("wait")) step.wait_s = number(s["wait"], label, field + ".wait");
-    if (!(step.wait_s >= 0 && step.wait_s <= 3600))
-      fail(label, field + ".wait", "expected 0..3600 s, got " + std::to_string(step.wait_s));
+    if (const std::string why = core::out_of_range(step.wait_s, 0, 3600, "s"); !why.empty())
+      fail(label, field + ".wait", why);
     at = step.target_kuka;
     p.steps.push_back(step);
   }

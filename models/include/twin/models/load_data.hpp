@@ -23,10 +23,12 @@ struct LoadData {
   double jx = 0, jy = 0, jz = 0;  // kg m^2, about the principal axes at the centre of mass
 };
 
-// What the controller refuses, as one line naming the field; "" when it takes it:
-// a mass outside 0..210 kg; a negative moment, or moments no rigid body has (the
-// triangle inequality jx <= jy + jz and its turns); a centre of mass outside the
-// rated load diagram (models/README.md, "Load diagram").
+// What the controller refuses, as one line naming the field ("x: 5000 is outside
+// [-2000, 2000] mm"); "" when it takes it: a value outside its range (mass 0..210
+// kg, the rated payload; x, y, z -2000..2000 mm; a, b, c -360..360 deg; jx, jy,
+// jz 0..1000 kg m^2, what 210 kg has 2 m from its centre), moments no rigid body
+// has (the triangle inequality jx <= jy + jz and its turns), or a centre of mass
+// outside the rated load diagram (models/README.md, "Load diagram").
 std::string check_load_data(const LoadData& load);
 // The rated load diagram (models/README.md): how far the centre of mass may be
 // from the wrist's centre, and from the flange's axis, for a given mass (m).

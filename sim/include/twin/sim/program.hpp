@@ -8,8 +8,10 @@
 //
 // KUKA units (deg, E1 mm). A step's target names some or all axes; the others
 // stay where the previous step left them. "speed" is the speed level in %
-// (default 100), "wait" a rest after the step in s (default 0.1, the twin's
-// exact-stop rest). Every target is checked against the software limits.
+// (1..100, a PTP's velocity as KRL takes it; default 100), "wait" a rest after
+// the step in s (0..3600; default 0.1, the twin's exact-stop rest). Every target
+// is checked against the software limits, "payload" as --payload (0 or 6..210
+// kg), "tool" as a tool file (load_data.hpp).
 #pragma once
 
 #include <array>
@@ -45,7 +47,8 @@ struct MotionProgram {
 // Throws std::invalid_argument("<file>: <field>: <what>") for bad JSON, an
 // unknown key or axis, a missing start axis, a value out of range or past the
 // software limits (e.g. "prog.json: steps[2].target.A2: -150 deg is outside the
-// software limits -140 deg .. -5 deg").
+// software limits -140 .. -5", "prog.json: steps[0].speed: 0.5 is outside [1,
+// 100] %").
 MotionProgram read_program(const std::string& path, const models::RobotDescription& robot);
 MotionProgram parse_program(const std::string& json_text, const std::string& label, const models::RobotDescription& robot);
 
