@@ -77,5 +77,53 @@ edited huge_jerk "y[0][3] = 1e308"
 refused "plan: a jerk of 1e308" "huge_jerk/envelope/E1.json: y\[0\] 1/j: the peak" $(plan "$dir/huge_jerk")
 nothing_at "plan: bad envelopes" "$dir/plan_out"
 
+# --- cell, tool and program files ---
+tool='{"mass": 60, "x": 0, "y": 0, "z": 150, "a": 0, "b": 0, "c": 0, "jx": 1.2, "jy": 1.2, "jz": 0.8}'
+# A massless tool escapes the load diagram: its own range holds it.
+echo "${tool/\"mass\": 60, \"x\": 0/\"mass\": 0, \"x\": 1e308}" > "$dir/far_tool.json"
+refused "record: a tool's x = 1e308" "far_tool.json: x: 1e+308 is outside \[-2000, 2000\] mm" \
+  record --joint A1 --tool "$dir/far_tool.json" --out "$dir/far.csv"
+nothing_at "record: a tool's x = 1e308" "$dir/far.csv"
+echo "${tool/\"jz\": 0.8/\"jz\": 1e6}" > "$dir/heavy_tool.json"
+refused "record: a tool's jz = 1e6" "heavy_tool.json: jz: 1000000 is outside \[0, 1000\] kg m^2" \
+  record --joint A1 --tool "$dir/heavy_tool.json" --out "$dir/heavy_tool.csv"
+nothing_at "record: a tool's jz = 1e6" "$dir/heavy_tool.csv"
+program() {  # program FILE STEP: a program of one step from the shipped training program's start
+  echo "{\"start\": {\"A1\": -184, \"A2\": -139, \"A3\": 125, \"A4\": -180, \"A5\": -120, \"A6\": 30," \
+    "\"E1\": -4000}, \"tool\": $tool, \"steps\": [$2]}" > "$1"
+}
+program "$dir/slow.json" '{"target": {"A1": -120}, "speed": 0.5}'
+refused "record --program: a speed of 0.5 %" "slow.json: steps\[0\].speed: 0.5 is outside \[1, 100\] %" \
+  record --program "$dir/slow.json" --out "$dir/slow.csv"
+nothing_at "record --program: a speed of 0.5 %" "$dir/slow.csv"
+program "$dir/far_target.json" '{"target": {"A1": 1e308}}'
+refused "record --program: a target A1 = 1e308" "far_target.json: steps\[0\].target.A1: 1e+308 deg is outside" \
+  record --program "$dir/far_target.json" --out "$dir/far_target.csv"
+nothing_at "record --program: a target A1 = 1e308" "$dir/far_target.csv"
+echo '{"link_mass_scale": {"link_2": 1e308}}' > "$dir/bad_cell.json"
+refused "record --truth cell: a mass scale of 1e308" "bad_cell.json: link_mass_scale.link_2: .*1e+308" \
+  record --joint A1 --truth "cell:$dir/bad_cell.json" --out "$dir/bad_cell.csv"
+nothing_at "record --truth cell: a mass scale of 1e308" "$dir/bad_cell.csv"
+
+# --- long lines and big files ---
+# 1 MB without a newline: refused at its first 64 KiB by every reader of lines.
+head -c 1000000 /dev/zero | tr '\0' '0' > "$dir/long_line"
+refused "plot: a line over 64 KiB" "long_line:1: line longer than 64 KiB" \
+  plot prediction --in "$dir/long_line" --out "$dir/long.png"
+nothing_at "plot: a line over 64 KiB" "$dir/long.png"
+refused "import --log: a line over 64 KiB" "long_line:1: line longer than 64 KiB" \
+  import --log "$dir/long_line" --payload 6 --out "$dir/long_import.csv"
+nothing_at "import --log: a line over 64 KiB" "$dir/long_import.csv"
+# A file read whole is refused by its size: a tool file of 5 MB, and a program of
+# 1 GB (sparse: refused before a byte of it is read).
+{ echo "$tool"; head -c 5000000 /dev/zero | tr '\0' ' '; } > "$dir/big_tool.json"
+refused "record: a tool file of 5 MB" "big_tool.json: larger than 4 MiB: not a tool file" \
+  record --joint A1 --tool "$dir/big_tool.json" --out "$dir/big_tool.csv"
+nothing_at "record: a tool file of 5 MB" "$dir/big_tool.csv"
+truncate -s 1G "$dir/big_program.json"
+refused "record --program: a program of 1 GB" "big_program.json: larger than 4 MiB: not a program file" \
+  record --program "$dir/big_program.json" --out "$dir/big_program.csv"
+nothing_at "record --program: a program of 1 GB" "$dir/big_program.csv"
+
 echo "bad_files_test: $passes passed, $failures failed"
 test "$failures" -eq 0
