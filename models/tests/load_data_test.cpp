@@ -65,6 +65,20 @@ TEST(LoadData, WhatAControllerRefusesNamesTheField) {
               edge_mm, max_wrist_distance(210) * 1000 - 215);
 }
 
+// The load diagram allows any distance to a massless tool, so the ranges hold it.
+TEST(LoadData, ValuesOutsideTheirRangesNameTheFieldAndTheValue) {
+  LoadData far = tool(0, 0, 0, 0, 0);
+  far.x = 1e308;
+  EXPECT_EQ(check_load_data(far), "x: 1e+308 is outside [-2000, 2000] mm");
+  LoadData turned = tool(60, 150, 1.2, 1.2, 0.8);
+  turned.b = 400;
+  EXPECT_EQ(check_load_data(turned), "b: 400 is outside [-360, 360] deg");
+  EXPECT_EQ(check_load_data(tool(60, 150, 2000, 2000, 1)), "jx: 2000 is outside [0, 1000] kg m^2");
+  LoadData edge = tool(0, 2000, 1000, 1000, 1000);
+  edge.a = -360;
+  EXPECT_EQ(check_load_data(edge), "");
+}
+
 TEST(LoadData, ToolFilesAreReadWithExactlyKukasKeys) {
   const std::string good = R"({"mass": 60, "x": 0, "y": 0, "z": 120, "a": 0, "b": 0, "c": 0, "jx": 1.2, "jy": 1.2, "jz": 0.8})";
   EXPECT_EQ(refusal(good), "");
