@@ -3,11 +3,12 @@
 
 #include <filesystem>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <unistd.h>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/recording.hpp"
 
 namespace twin::limiter {
@@ -124,15 +125,32 @@ TEST(Recording, ALineOver64KiBIsRefusedWithoutReadingTheRest) {
     const std::string block(1 << 20, '0');
     for (int i = 0; i < 64; ++i) out << block;
   }
-  const auto start = std::chrono::steady_clock::now();
   try {
     read_recording(path);
     FAIL() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), path + ":2: line longer than 64 KiB: not a text file of ours");
   }
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
+  // Refused where the line passed the limit, not at the end of the file.
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  ASSERT_TRUE(core::read_line(in, line, path, 1));
+  EXPECT_THROW(core::read_line(in, line, path, 2), std::runtime_error);
+  EXPECT_EQ(static_cast<long>(in.tellg()), 19 + static_cast<long>(core::kMaxLineBytes) + 1);
   fs::remove(path);
+}
+
+// A line of exactly the limit is a line, in an LF and in a CRLF file.
+TEST(Recording, ALineOfExactly64KiBIsRead) {
+  for (const std::string end : {"\n", "\r\n"}) {
+    std::istringstream in(std::string(core::kMaxLineBytes, '1') + end + "next" + end);
+    std::string line;
+    ASSERT_TRUE(core::read_line(in, line, "exact.csv", 1));
+    EXPECT_EQ(line.size(), core::kMaxLineBytes);
+    ASSERT_TRUE(core::read_line(in, line, "exact.csv", 2));
+    EXPECT_EQ(line, "next");
+    EXPECT_FALSE(core::read_line(in, line, "exact.csv", 3));
+  }
 }
 
 TEST(Recording, NonFiniteValuesAreNeverWritten) {

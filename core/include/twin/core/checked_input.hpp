@@ -37,9 +37,15 @@ inline bool read_line(std::istream& in, std::string& line, const std::string& fi
       break;
     }
     if (c == '\n') break;
-    if (line.size() == kMaxLineBytes)
+    if (line.size() == kMaxLineBytes) {
+      // A line of exactly the limit, in a CRLF file: its '\r' is the line end's.
+      if (c == '\r' && buf->sgetc() == '\n') {
+        buf->sbumpc();
+        return true;
+      }
       throw std::runtime_error(file + ":" + std::to_string(line_number) + ": line longer than " +
                                std::to_string(kMaxLineBytes / 1024) + " KiB: not a text file of ours");
+    }
     line += static_cast<char>(c);
   }
   if (!line.empty() && line.back() == '\r') line.pop_back();
