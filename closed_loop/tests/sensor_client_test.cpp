@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 
 #include "twin/closed_loop/sensor_client.hpp"
+#include "twin/limiter/bounds_predictor.hpp"
 #include "twin/models/robot.hpp"
 #include "twin/planner/function_bounds.hpp"
 
@@ -115,6 +117,32 @@ TEST(SensorClientWithoutTheTwin, AnUnusableLimitIsNamed) {
   EXPECT_NE(plan.bounds_failure().find("before the first cycle: limits gave A1's jerk 0 deg/s^n (not finite and > 0) at A1 0.000"),
             std::string::npos)
       << plan.bounds_failure();
+}
+
+// A next-sample model whose answer no drive reaches (a base far off, the trees
+// none): the planner gets no bound from it, stops, and says where. The file
+// itself is plausible (its target scales are under A1's rated values).
+TEST(SensorClientWithoutTheTwin, ANextSampleAnswerPastTheRobotsLimitsStopsThePlanner) {
+  limiter::ModelInfo info;
+  info.kind = limiter::ModelKind::kXgbConservative;
+  info.axis = 0;
+  info.features = limiter::feature_names(0);
+  info.target_scale = {100, 1000, 10000};
+  limiter::LinearParameters base;
+  base.scale.fill(1);
+  base.intercept = {1e6, 0, 0};  // deg/s
+  ClosedLoopSpec spec = a1_spec(BoundsKind::kReal, PlannerKind::kThesisOneStep);
+  std::filesystem::create_directories(spec.model_dir + "/xgb_conservative");
+  limiter::save_predictor(limiter::model_path(spec.model_dir, limiter::ModelKind::kXgbConservative, 0),
+                          *limiter::make_forest_predictor(info, base, {}));
+  StreamingPlanner plan(models::load_default_robot(), spec, a1_motion());
+  JointVector command{};
+  EXPECT_EQ(plan.step(&command), planner::Result::kBoundsFailed);
+  EXPECT_NE(plan.bounds_failure().find("the conservative next-sample models in " + spec.model_dir +
+                                       " failed at cycle 1 (t = 0.004 s): next_bounds gave \"state outside the model's range\""),
+            std::string::npos)
+      << plan.bounds_failure();
+  std::filesystem::remove_all(spec.model_dir);
 }
 
 TEST(SensorClientWithoutTheTwin, DriveRefusesToStartWithoutAMotion) {
