@@ -48,6 +48,7 @@ bad "negative payload" "--payload" record --payload -1
 bad "target outside the software limits" "software limits" record --joint A2 --target 10
 bad "target count" "--target" record --joint A1,A2 --target 10
 bad "speed" "--speed" record --speed 0
+bad "speed under 1 %, as a program step refuses it" "--speed: 0.5 is outside \[1, 100\] %" record --speed 0.5
 
 # A folder in the way of the output file: the write fails cleanly.
 mkdir -p "$dir/blocked.csv"

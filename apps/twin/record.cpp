@@ -28,7 +28,7 @@ void add_motion_options(CLI::App* cmd, MotionOptions* o, unsigned with) {
       ->delimiter(',');
   cmd->add_option("--start-pose", o->spec.start_pose_kuka, "A1,..,A6,E1 (deg, mm): any start pose instead of --pose's")
       ->delimiter(',');
-  if (with & kWithSpeed) cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent")->capture_default_str();
+  if (with & kWithSpeed) cmd->add_option("--speed", o->spec.speed_percent, "speed level, percent (1..100)")->capture_default_str();
   if (with & kWithSeed)
     cmd->add_option("--seed", o->spec.seed, "seed of the measurement noise")->capture_default_str();
   if (with & kWithLimiter)

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "twin/core/checked_input.hpp"
 #include "twin/limiter/learned_limiter.hpp"
 #include "twin/sim/noise.hpp"
 #include "twin/limiter/reference_limiter.hpp"
@@ -99,8 +100,9 @@ void validate(const models::RobotDescription& robot, const ExperimentSpec& spec,
     throw std::invalid_argument("--payload: expected 0 or 6..210 kg (the barbell alone weighs 6 kg), got " +
                                 std::to_string(spec.payload_kg));
   }
-  if (!(spec.speed_percent > 0 && spec.speed_percent <= 100))
-    throw std::invalid_argument("--speed: expected 0 < speed <= 100 %, got " + std::to_string(spec.speed_percent));
+  // KUKA's PTP speed levels, as a program step takes them (program.hpp).
+  if (const std::string why = core::out_of_range(spec.speed_percent, 1, 100, "%"); !why.empty())
+    throw std::invalid_argument("--speed: " + why);
   if (!(spec.disc_offset_m >= 0 && spec.disc_offset_m <= 0.3))
     throw std::invalid_argument("--disc-offset: expected 0..0.3 m (the bar's length), got " +
                                 std::to_string(spec.disc_offset_m));
