@@ -114,6 +114,13 @@ PATH="$dir/bin:$PATH" "$twin" render --recording "$dir/sync.csv" --every 1 "${sm
 check "ffmpeg failing mid-way: non-zero exit" test $? -ne 0
 check "ffmpeg failing mid-way: says so" grep -q "ffmpeg" "$dir/failed.err"
 check "ffmpeg failing mid-way: no frames, no temporaries, no folder" test ! -e "$dir/failed"
+# Its message is the last line of its log, which ends its progress lines in '\r'
+# only: 200 KB of them in one "line" still give the message, read from the tail.
+printf '#!/bin/sh\nhead -c 200000 > /dev/null\nfor i in $(seq 8000); do printf "frame=%%6d fps=25 q=28.0\\r" $i >&2; done\necho "Conversion failed!" >&2\nexit 1\n' \
+  > "$dir/bin/ffmpeg"
+PATH="$dir/bin:$PATH" "$twin" render --recording "$dir/sync.csv" --every 1 "${small[@]}" --out "$dir/failed/frames" \
+  --mp4 "$dir/failed/clip.mp4" > /dev/null 2> "$dir/failed.err"
+check "ffmpeg failing after a long log: its last line quoted" grep -q "Conversion failed!" "$dir/failed.err"
 
 refused() {  # refused NAME EXPECTED_WORD ARGS...
   fails_in_one_line "$1" "$2" "$twin" "${@:3}"
