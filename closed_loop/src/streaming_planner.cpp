@@ -434,9 +434,9 @@ std::string StreamingPlanner::bounds_failure() const {
   if (f.status == limiter::Status::kOk) {
     const bool linear = models::is_linear(f.axis);
     char value[160];
-    std::snprintf(value, sizeof value, "%s's %s %s %s/s^n (not finite and > 0)", models::axis_name(f.axis), f.quantity,
-                  core::format_value(f.value * models::kuka_per_si(f.axis)).c_str(),
-                  linear ? "mm" : "deg");
+    std::snprintf(value, sizeof value, "%s's %s %s %s/s%s (not finite and > 0)", models::axis_name(f.axis), f.quantity,
+                  core::format_value(f.value * models::kuka_per_si(f.axis)).c_str(), linear ? "mm" : "deg",
+                  f.order == 1 ? "" : f.order == 2 ? "^2" : "^3");
     gave = value;
   }
   return parts_->bounds_name + " failed" + (cycles_ ? when : " before the first cycle") + ": " + f.call + " gave " +

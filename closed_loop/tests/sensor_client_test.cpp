@@ -114,7 +114,7 @@ TEST(SensorClientWithoutTheTwin, AnUnusableLimitIsNamed) {
   StreamingPlanner plan(models::load_default_robot(), a1_spec(BoundsKind::kReal), a1_motion(), &no_jerk);
   JointVector command{};
   EXPECT_EQ(plan.step(&command), planner::Result::kBoundsFailed);
-  EXPECT_NE(plan.bounds_failure().find("before the first cycle: limits gave A1's jerk 0 deg/s^n (not finite and > 0) at A1 0.000"),
+  EXPECT_NE(plan.bounds_failure().find("before the first cycle: limits gave A1's jerk 0 deg/s^3 (not finite and > 0) at A1 0.000"),
             std::string::npos)
       << plan.bounds_failure();
 }

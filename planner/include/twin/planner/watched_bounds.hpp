@@ -24,6 +24,7 @@ struct BoundsFailure {
   JointVector q{}, v{};   // SI: the pose and velocity asked at (begin_motion: start, and zero)
   int axis = -1;          // with status kOk: the axis, quantity and value (SI) that cannot be used
   const char* quantity = "";
+  int order = 0;          // its time derivative: 1 velocity, 2 acceleration, 3 jerk
   double value = 0;
 };
 
@@ -41,7 +42,7 @@ class WatchedBounds final : public BoundsSource {
       JointVector q, v;
       for (int i = 0; i < kAxes; ++i) q[i] = state[i].q, v[i] = state[i].v;
       keep(st, "next_bounds", q, v);
-      if (bad >= 0) unusable(bad / 3, kBoundNames[bad % 3], bound_value((*out)[bad / 3], bad % 3));
+      if (bad >= 0) unusable(bad / 3, kBoundNames[bad % 3], 1 + bad % 3, bound_value((*out)[bad / 3], bad % 3));
     }
     return st;
   }
@@ -54,7 +55,7 @@ class WatchedBounds final : public BoundsSource {
     const limiter::Status st = source_.limits(q, v, out);
     const int bad = st == limiter::Status::kOk ? first_bad_limit(*out) : -1;
     if (st != limiter::Status::kOk || bad >= 0) keep(st, "limits", q, v);
-    if (bad >= 0) unusable(bad / 4, kLimitNames[bad % 4], limit_value(out->axis[bad / 4], bad % 4));
+    if (bad >= 0) unusable(bad / 4, kLimitNames[bad % 4], kLimitOrders[bad % 4], limit_value(out->axis[bad / 4], bad % 4));
     return st;
   }
 
@@ -63,6 +64,7 @@ class WatchedBounds final : public BoundsSource {
 
  private:
   static constexpr const char* kLimitNames[4] = {"velocity", "acceleration (+)", "acceleration (-)", "jerk"};
+  static constexpr int kLimitOrders[4] = {1, 2, 2, 3};
   static constexpr const char* kBoundNames[3] = {"velocity", "acceleration", "jerk"};
   static double limit_value(const limiter::AxisLimits& l, int k) {
     return k == 0 ? l.velocity : k == 1 ? l.accel_pos : k == 2 ? l.accel_neg : l.jerk;
@@ -88,11 +90,12 @@ class WatchedBounds final : public BoundsSource {
     return all;
   }
   void keep(limiter::Status status, const char* call, const JointVector& q, const JointVector& v) {
-    failure_ = {true, status, call, q, v, -1, "", 0};
+    failure_ = {true, status, call, q, v, -1, "", 0, 0};
   }
-  void unusable(int axis, const char* quantity, double value) {
+  void unusable(int axis, const char* quantity, int order, double value) {
     failure_.axis = axis;
     failure_.quantity = quantity;
+    failure_.order = order;
     failure_.value = value;
   }
 
