@@ -59,13 +59,14 @@ plan() { echo plan --joint E1 --pose shorter --payload 76 --model "$1" --data "$
 "$twin" $(plan "$dir/m") > /dev/null 2>&1
 check "plan on the good envelope" test $? -eq 0
 rm -rf "$dir/plan_out"
-edited() {  # edited NAME PYTHON_ON_Y: a copy of the model whose E1 envelope's y is changed
+copy_edited() {  # copy_edited NAME FILE PYTHON: a copy of the model whose FILE (JSON, as d) is changed
   rm -rf "$dir/$1" && cp -r "$dir/m" "$dir/$1"
   python3 -c "
-import json, sys; p = sys.argv[1]; d = json.load(open(p)); y = d['y']
-$2
-json.dump(d, open(p, 'w'))" "$dir/$1/envelope/E1.json"
+import json, sys; p = sys.argv[1]; d = json.load(open(p)); y = d.get('y')
+$3
+json.dump(d, open(p, 'w'))" "$dir/$1/$2"
 }
+edited() { copy_edited "$1" envelope/E1.json "$2"; }  # edited NAME PYTHON_ON_D_OR_Y: the E1 envelope
 edited fast "for r in y: r[0] = r[0] * 10 if r[0] is not None else None"
 refused "plan: envelope velocity peaks x10" "fast/envelope/E1.json: y\[0\] v: the peak .*rated velocity" $(plan "$dir/fast")
 nothing_at "plan: envelope velocity peaks x10" "$dir/plan_out"
@@ -92,13 +93,7 @@ nothing_at "plan: inconsistent envelopes" "$dir/plan_out"
 evaluate() { echo evaluate --models linear --joint E1 --model "$1" --data "$dir/e1grid"; }
 "$twin" $(evaluate "$dir/m") > /dev/null 2>&1
 check "evaluate on the good model" test $? -eq 0
-model_edited() {  # model_edited NAME PYTHON_ON_D: a copy of the model whose linear E1 model is changed
-  rm -rf "$dir/$1" && cp -r "$dir/m" "$dir/$1"
-  python3 -c "
-import json, sys; p = sys.argv[1]; d = json.load(open(p))
-$2
-json.dump(d, open(p, 'w'))" "$dir/$1/linear/E1.json"
-}
+model_edited() { copy_edited "$1" linear/E1.json "$2"; }  # model_edited NAME PYTHON_ON_D: the linear E1 model
 model_edited neg_scale "d['target_scale'][2] = -1"
 refused "evaluate: a negative target scale" "neg_scale/linear/E1.json: target_scale j: -1, expected a finite scale > 0" \
   $(evaluate "$dir/neg_scale")

@@ -322,8 +322,7 @@ std::string bounds_name(const ClosedLoopSpec& spec, bool callers) {
 struct StreamingPlanner::Parts {
   std::unique_ptr<limiter::Limiter> envelope;
   std::unique_ptr<planner::BoundsSource> source;
-  planner::BoundsSource* bounds = nullptr;  // source's, or the caller's
-  std::unique_ptr<planner::WatchedBounds> watched;  // bounds, as the planner asks them
+  std::unique_ptr<planner::WatchedBounds> watched;  // source or the caller's, as the planner asks them
   std::string bounds_name;                          // what bounds is, for a failure's message
   std::unique_ptr<planner::Planner> plan;
   planner::InputParameter in;
@@ -402,8 +401,7 @@ StreamingPlanner::StreamingPlanner(const models::RobotDescription& robot, const 
       for (const planner::State& x : motion_.ptp_profile)
         p.in.max_velocity[axis] = std::max(p.in.max_velocity[axis], std::abs(x[axis].v));
     }
-  p.bounds = bounds ? bounds : p.source.get();
-  p.watched = std::make_unique<planner::WatchedBounds>(*p.bounds, p.in.active);
+  p.watched = std::make_unique<planner::WatchedBounds>(bounds ? *bounds : *p.source, p.in.active);
   p.bounds_name = bounds_name(spec, bounds != nullptr);
   command_ = start_;
   result_ = p.plan->begin(p.in, *p.watched);

@@ -1,7 +1,6 @@
 #include "twin/limiter/bounds_predictor.hpp"
 
 #include "finite_json.hpp"
-#include "twin/core/checked_input.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -18,6 +19,23 @@ namespace {
 
 // As the file's "targets" name them, for messages.
 constexpr const char* kPeakNames[kEnvelopeTargets] = {"v", "1/a_accel", "1/a_brake", "1/j"};
+const std::vector<std::string> kTargets(std::begin(kPeakNames), std::end(kPeakNames));
+
+// The distance scale of each geometry feature over a model's motions (payload: 1,
+// it is fitted, not a distance), floored at 1 deg (or mm): a pose that differs
+// only by encoder noise is the same pose, and noise-sized spreads would otherwise
+// set the distance scale.
+EnvelopeFeatures distance_scales(const std::vector<EnvelopeFeatures>& motions) {
+  EnvelopeFeatures scale;
+  scale.fill(1);
+  for (int f = 1; f < kEnvelopeFeatures; ++f) {
+    double mean = 0, var = 0;
+    for (const auto& x : motions) mean += x[f] / motions.size();
+    for (const auto& x : motions) var += (x[f] - mean) * (x[f] - mean) / motions.size();
+    scale[f] = std::max(1.0, std::sqrt(var));
+  }
+  return scale;
+}
 
 using nlohmann::json;
 // 2: the jerk peak held 20 ms, not the largest (ringing) sample; 3: and the
@@ -325,15 +343,7 @@ EnvelopeModel EnvelopeModel::train(const Dataset& d, const EnvelopeOptions& opti
     if (!any_motion[t])
       throw std::invalid_argument(std::string("envelope of ") + models::axis_name(d.axis) +
                                   ": no training motion reaches a peak " + envelope_target_name(t));
-  m.scale_.fill(1);
-  for (int f = 1; f < kEnvelopeFeatures; ++f) {
-    double mean = 0, var = 0;
-    for (const auto& x : m.x_) mean += x[f] / m.x_.size();
-    for (const auto& x : m.x_) var += (x[f] - mean) * (x[f] - mean) / m.x_.size();
-    // Floored at 1 deg (or mm): a pose that differs only by encoder noise is the
-    // same pose, and noise-sized spreads would otherwise set the distance scale.
-    m.scale_[f] = std::max(1.0, std::sqrt(var));
-  }
+  m.scale_ = distance_scales(m.x_);
   // The share of gravity's help the Limiter credits is not known (the reference
   // takes half, a real KR C4 its own): the one whose fit extrapolates best across
   // the recorded poses (the largest worst leave-one-pose-out factor) is taken.
@@ -666,7 +676,7 @@ void EnvelopeModel::save(const std::string& path) const {
   const json doc = {{"format", kFormat},
                     {"axis", models::axis_name(axis_)},
                     {"features", envelope_feature_names(axis_)},
-                    {"targets", {"v", "1/a_accel", "1/a_brake", "1/j"}},
+                    {"targets", kTargets},
                     {"dataset_hash", dataset_hash_},
                     {"robot", {{"urdf", robot_.file}, {"hash", robot_.hash}}},
                     {"bandwidth", bandwidth_},
@@ -752,7 +762,7 @@ EnvelopeModel EnvelopeModel::load(const std::string& path, int expected_axis) {
     });
     m.file_ = path;
     if (!(m.bandwidth_ > 0 && std::isfinite(m.bandwidth_))) throw std::runtime_error(path + ": bandwidth: expected > 0");
-    if (doc.at("targets").get<std::vector<std::string>>() != std::vector<std::string>{"v", "1/a_accel", "1/a_brake", "1/j"})
+    if (doc.at("targets").get<std::vector<std::string>>() != kTargets)
       throw std::runtime_error(path + ": targets: not this program's envelope targets");
     m.check_metadata();
     m.set_smallest_peaks();
@@ -779,15 +789,11 @@ void EnvelopeModel::check_metadata() const {
     }
   // The distance scales are what training computes from those motions: an edited
   // scale moves every prediction's neighbours.
-  for (int f = 0; f < kEnvelopeFeatures; ++f) {
-    double mean = 0, var = 0;
-    for (const auto& x : x_) mean += x[f] / x_.size();
-    for (const auto& x : x_) var += (x[f] - mean) * (x[f] - mean) / x_.size();
-    const double expected = f == 0 ? 1.0 : std::max(1.0, std::sqrt(var));
-    if (!(std::abs(scale_[f] - expected) <= 1e-9 * expected))
+  const EnvelopeFeatures expected = distance_scales(x_);
+  for (int f = 0; f < kEnvelopeFeatures; ++f)
+    if (!(std::abs(scale_[f] - expected[f]) <= 1e-9 * expected[f]))
       bad("scale " + names[f] + ": " + core::format_value(scale_[f]) + ", but its motions (x) give " +
-          core::format_value(expected));
-  }
+          core::format_value(expected[f]));
   for (int t = 0; t < kEnvelopeTargets; ++t) {
     const std::string peak = kPeakNames[t];
     if (!calibrated_ && (factor_[t] != 1 || !geometry_steps_[t].empty()))
